@@ -1,0 +1,55 @@
+cmake_minimum_required(VERSION 3.25)
+project(Pelton VERSION 0.1.0 LANGUAGES CXX
+        DESCRIPTION "Coupled SPH-ALE / finite-volume flow simulation framework")
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(PELTON_WERROR "Treat warnings as errors on Pelton's own code" ON)
+option(PELTON_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(PELTON_BUILD_TESTS "Build the test suite" ON)
+option(PELTON_BUILD_BENCHMARKS "Build the Google Benchmark programs" OFF)
+
+include(GNUInstallDirs)
+list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(Boost 1.74 REQUIRED COMPONENTS filesystem)
+find_package(fmt REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(tomlplusplus REQUIRED)
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 2 REQUIRED CONFIG)
+
+# Build tree mirrors the install tree, so the binary finds its plugins the same way in
+# both: <prefix>/bin/pelton and <prefix>/lib/pelton/plugins/*.so
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/bin")
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/lib")
+set(PELTON_PLUGIN_OUTPUT_DIR "${CMAKE_BINARY_DIR}/lib/pelton/plugins")
+set(PELTON_PLUGIN_INSTALL_DIR "${CMAKE_INSTALL_LIBDIR}/pelton/plugins")
+set(CMAKE_INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
+
+include(PeltonWarnings)
+include(PeltonPlugin)
+
+add_custom_target(pelton_all_plugins)
+add_subdirectory(core)
+add_subdirectory(plugins)
+add_subdirectory(apps)
+
+if(PELTON_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(PELTON_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()
+
+include(PeltonPackage)

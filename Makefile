@@ -1,0 +1,51 @@
+# Thin wrapper around CMake. The two commands of the README:
+#   make run    install what is missing, build, run the coupled shock tube (results + plot)
+#   make test   install what is missing, build, run the whole test suite (also under
+#               AddressSanitizer + UndefinedBehaviorSanitizer) and the out-of-tree plugin check
+BUILD ?= build
+BUILD_SAN ?= build-sanitize
+JOBS ?= $(shell nproc)
+PELTON = $(BUILD)/bin/pelton
+RESULTS ?= results
+PYTHON ?= /usr/bin/python3
+
+.PHONY: deps build run test check sanitize template clean
+
+deps:
+	@.ci/install-deps
+
+build: deps
+	cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release
+	cmake --build $(BUILD) -j $(JOBS)
+
+# The paper's coupled shock tube (800 particles + 200 FV cells) beside the SPH-only runs
+# with 1000 and 5000 particles and the exact solution (figures 6 and 7 of the paper).
+run: build
+	$(PELTON) run share/scenes/shock_tube_coupled.toml --output $(RESULTS)/shock_tube_coupled
+	$(PELTON) run share/scenes/shock_tube_sph.toml --output $(RESULTS)/shock_tube_sph_1000
+	$(PELTON) run share/scenes/shock_tube_sph.toml --set domains.sph.particles=5000 --output $(RESULTS)/shock_tube_sph_5000
+	$(PYTHON) share/plot/plot_profiles.py --exact share/scenes/shock_tube_coupled.toml \
+	  --xlim 0.47 0.53 --output $(RESULTS)/shock_tube_coupled.png \
+	  $(RESULTS)/shock_tube_coupled:"coupled 800 SPH + 200 FV" \
+	  $(RESULTS)/shock_tube_sph_1000:"SPH-ALE 1000" $(RESULTS)/shock_tube_sph_5000:"SPH-ALE 5000"
+	@echo "plot: $(RESULTS)/shock_tube_coupled.png"
+
+# Quick suite (Release build only).
+check: build
+	ctest --test-dir $(BUILD) --output-on-failure -j $(JOBS)
+
+sanitize: deps
+	cmake -S . -B $(BUILD_SAN) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DPELTON_SANITIZE=ON
+	cmake --build $(BUILD_SAN) -j $(JOBS)
+	ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
+	  ctest --test-dir $(BUILD_SAN) --output-on-failure -j $(JOBS) -LE slow
+
+# Out-of-tree plugin: install Pelton, build the template against the installed package,
+# run the framework's contract tests and a scene with it.
+template: build
+	.ci/template-check $(BUILD)
+
+test: check template sanitize
+
+clean:
+	rm -rf $(BUILD) $(BUILD_SAN) $(RESULTS)

@@ -1,0 +1,233 @@
+// pelton: command-line driver. Exit codes: 0 success, 1 internal error, 2 bad input
+// (scene, override, plugin), 3 numerical failure (or failed self-test checks: 1).
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "pelton/conformance.hpp"
+#include "pelton/log.hpp"
+#include "pelton/registry.hpp"
+#include "pelton/scene.hpp"
+#include "pelton/simulation.hpp"
+#include "pelton/version.hpp"
+
+namespace fs = std::filesystem;
+using namespace pelton;
+
+namespace {
+
+constexpr int kOk = 0, kInternal = 1, kBadInput = 2, kNumerical = 3;
+
+std::vector<Override> parse_overrides(const std::vector<std::string>& sets) {
+  std::vector<Override> out;
+  std::vector<Diagnostic> diags;
+  for (const auto& s : sets) {
+    try {
+      out.push_back(parse_override(s));
+    } catch (const SceneError& e) {
+      diags.insert(diags.end(), e.diagnostics().begin(), e.diagnostics().end());
+    }
+  }
+  if (!diags.empty()) throw SceneError(diags);
+  return out;
+}
+
+void print_diagnostics(const SceneError& e) {
+  for (const auto& d : e.diagnostics()) std::cerr << d.str() << "\n";
+  std::cerr << fmt::format("{} error{} in scene; nothing was run\n", e.diagnostics().size(),
+                           e.diagnostics().size() == 1 ? "" : "s");
+}
+
+int cmd_check(const std::string& scene_file, const std::vector<std::string>& sets) {
+  Registry reg(Registry::default_search_path());
+  const Scene scene = Scene::load(scene_file, parse_overrides(sets), reg);
+  std::cout << fmt::format("{}: ok ({} domain{}, dimension {}, reference: {})\n", scene_file,
+                           scene.domain_names().size(), scene.domain_names().size() == 1 ? "" : "s",
+                           scene.dim(), scene.reference_name());
+  std::string plugins;
+  for (const auto& p : reg.loaded_plugins()) plugins += (plugins.empty() ? "" : ", ") + p;
+  std::cout << "plugins needed: " << plugins << "\n";
+  return kOk;
+}
+
+int cmd_run(const std::string& scene_file, const std::vector<std::string>& sets, std::string output,
+            bool progress) {
+  Registry reg(Registry::default_search_path());
+  const Scene scene = Scene::load(scene_file, parse_overrides(sets), reg);
+  if (output.empty()) output = fs::path(scene_file).stem().string();
+  Simulation sim(scene, reg);
+  RunOptions opt;
+  opt.output_dir = output;
+  opt.progress = progress;
+  const RunResult r = sim.run(opt);
+  std::string summary = fmt::format("{} steps to t = {:.6g} s in {:.3f} s ({:.3g} point-steps/s)", r.steps,
+                                    r.end_time, r.wall_time_s,
+                                    r.wall_time_s > 0 ? static_cast<double>(r.steps * r.points) / r.wall_time_s : 0.0);
+  if (r.err_rho) summary += fmt::format("; L1(rho) = {:.4g}, L1(u) = {:.4g}", r.err_rho->L1, r.err_u->L1);
+  summary += fmt::format("; mass drift {:.3g}", r.mass_drift);
+  log().info("{}", summary);
+  log().info("results in {}/ (summary.json, final.csv)", output);
+  return r.exit_code == 0 ? kOk : kNumerical;
+}
+
+std::pair<std::optional<Category>, std::string> split_name(const std::string& arg) {
+  const auto slash = arg.find('/');
+  if (slash == std::string::npos) return {std::nullopt, arg};
+  return {category_from_string(arg.substr(0, slash)), arg.substr(slash + 1)};
+}
+
+int cmd_plugins(const std::string& name) {
+  Registry reg(Registry::default_search_path());
+  if (name.empty()) {
+    for (Category c : all_categories) {
+      std::cout << to_string(c) << ":\n";
+      const auto names = reg.names(c);
+      if (names.empty()) std::cout << "  (none)\n";
+      for (const auto& n : names) {
+        const PluginManifest* m = reg.provider(c, n);
+        std::cout << fmt::format("  {:<18} {:<22} {}\n", n, m ? m->plugin : "?",
+                                 m ? m->library.filename().string() : "");
+      }
+    }
+    std::cout << "search path:";
+    for (const auto& p : reg.search_path()) std::cout << " " << p.string();
+    std::cout << "\n";
+    return kOk;
+  }
+  auto [cat, comp] = split_name(name);
+  std::vector<Category> matches;
+  for (Category c : all_categories)
+    if ((!cat || *cat == c) && reg.provides(c, comp)) matches.push_back(c);
+  if (matches.empty()) {
+    std::cerr << "pelton: error: no component named '" << name << "'; `pelton plugins` lists them\n";
+    return kBadInput;
+  }
+  if (matches.size() > 1) {
+    std::cerr << "pelton: error: '" << name << "' is ambiguous; write CATEGORY/NAME:";
+    for (Category c : matches) std::cerr << " " << to_string(c) << "/" << comp;
+    std::cerr << "\n";
+    return kBadInput;
+  }
+  const ComponentInfo& info = reg.info(matches[0], comp);
+  std::cout << fmt::format("{}/{}: {}\n  plugin {} ({})\n", to_string(info.category), info.name, info.doc,
+                           info.plugin, info.library);
+  if (info.schema.specs().empty()) std::cout << "  parameters: none\n";
+  else std::cout << "  parameters:\n";
+  for (const auto& s : info.schema.specs()) std::cout << fmt::format("    {:<20} {}\n", s.name, s.describe());
+  return kOk;
+}
+
+int cmd_selftest(const std::vector<std::string>& only) {
+  Registry reg(Registry::default_search_path());
+  auto wanted = [&](Category c, const std::string& n) {
+    if (only.empty()) return true;
+    for (const auto& o : only) {
+      auto [cat, comp] = split_name(o);
+      if (comp == n && (!cat || *cat == c)) return true;
+    }
+    return false;
+  };
+  Context ctx;  // default fluid: rho0 = 1000, c0 = 1450, gamma = 7
+  ctx.create = [&](Category c, const Params& p) { return reg.create(c, p, ctx); };
+  std::size_t passed = 0, failed = 0, components = 0;
+  auto report = [&](const std::string& comp, const std::vector<CheckResult>& results) {
+    ++components;
+    for (const auto& r : results) {
+      (r.passed ? passed : failed)++;
+      std::cout << fmt::format("{} {:<28} {:<26} {}\n", r.passed ? "PASS" : "FAIL", comp, r.check, r.detail);
+    }
+  };
+  auto make = [&](Category c, const std::string& n) {
+    const ComponentInfo& info = reg.info(c, n);
+    return reg.create(c, Params::defaults(info.schema, n), ctx);
+  };
+  std::shared_ptr<Kernel> probe_kernel;
+  for (const auto& n : reg.names(Category::kernel)) {
+    auto k = std::static_pointer_cast<Kernel>(make(Category::kernel, n));
+    if (!probe_kernel || n == "wendland-c2") probe_kernel = k;
+    if (wanted(Category::kernel, n)) report("kernel/" + n, check_kernel(*k, n));
+  }
+  for (const auto& n : reg.names(Category::riemann))
+    if (wanted(Category::riemann, n))
+      report("riemann/" + n, check_riemann(*std::static_pointer_cast<RiemannSolver>(make(Category::riemann, n)), n));
+  for (const auto& n : reg.names(Category::interpolator)) {
+    if (!wanted(Category::interpolator, n)) continue;
+    if (!probe_kernel) {
+      std::cout << "FAIL interpolator/" << n << " needs a kernel plugin to be tested; none found\n";
+      ++failed;
+      continue;
+    }
+    report("interpolator/" + n,
+           check_interpolator(*std::static_pointer_cast<Interpolator>(make(Category::interpolator, n)), *probe_kernel, n));
+  }
+  if (components == 0) {
+    std::cerr << "pelton: error: no component matched; `pelton plugins` lists them\n";
+    return kBadInput;
+  }
+  std::cout << fmt::format("selftest: {} components\n", components);
+  std::cout << fmt::format("{} passed, {} failed\n", passed, failed);
+  return failed == 0 ? kOk : kInternal;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Pelton: coupled SPH-ALE / finite-volume flow simulation"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", std::string("pelton ") + PELTON_VERSION_STRING);
+  std::string log_level = "info";
+  app.add_option("--log-level", log_level, "trace, debug, info, warn, error or off")->capture_default_str();
+
+  std::string scene_file, output;
+  std::vector<std::string> sets;
+  bool no_progress = false;
+  auto* run = app.add_subcommand("run", "Run a scene; results go to --output (default: a folder named after the scene)");
+  run->add_option("scene", scene_file, "scene file (TOML)")->required();
+  run->add_option("--set", sets, "override a scene key: dotted.key=VALUE (VALUE parsed as TOML)");
+  run->add_option("-o,--output", output, "output folder");
+  run->add_flag("--no-progress", no_progress, "no progress line");
+
+  auto* check = app.add_subcommand("check", "Validate a scene without running it");
+  check->add_option("scene", scene_file, "scene file (TOML)")->required();
+  check->add_option("--set", sets, "override a scene key: dotted.key=VALUE");
+
+  std::string plugin_name;
+  auto* plugins = app.add_subcommand("plugins", "List components by category, or one component's parameters");
+  plugins->add_option("name", plugin_name, "component name (or category/name)");
+
+  std::vector<std::string> only;
+  auto* selftest = app.add_subcommand("selftest", "Run the interface contract tests against every discovered component");
+  selftest->add_option("names", only, "only these components (name or category/name)");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? kOk : kBadInput;
+  }
+  if (!set_log_level(log_level)) {
+    std::cerr << "pelton: error: unknown --log-level '" << log_level << "' (valid: trace, debug, info, warn, error, off)\n";
+    return kBadInput;
+  }
+  try {
+    if (*run) return cmd_run(scene_file, sets, output, !no_progress);
+    if (*check) return cmd_check(scene_file, sets);
+    if (*plugins) return cmd_plugins(plugin_name);
+    if (*selftest) return cmd_selftest(only);
+  } catch (const SceneError& e) {
+    print_diagnostics(e);
+    return kBadInput;
+  } catch (const PluginError& e) {
+    std::cerr << e.what() << "\n";
+    return kBadInput;
+  } catch (const std::exception& e) {
+    std::cerr << "pelton: internal error: " << e.what() << "\n";
+    return kInternal;
+  }
+  return kInternal;
+}

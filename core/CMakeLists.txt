@@ -1,0 +1,21 @@
+# libpelton_core: registry, plugin loader, scene/schema, EOS, exact solutions, time
+# integration, coupling manager, run loop, output. Shared, so that the host and every
+# plugin use one spdlog registry and one copy of the core's state.
+file(GLOB PELTON_CORE_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp")
+add_library(pelton_core SHARED ${PELTON_CORE_SOURCES})
+add_library(Pelton::core ALIAS pelton_core)
+target_include_directories(pelton_core PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(pelton_core
+  PUBLIC Eigen3::Eigen spdlog::spdlog fmt::fmt OpenMP::OpenMP_CXX
+  PRIVATE Boost::filesystem Boost::headers tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})
+target_compile_definitions(pelton_core PRIVATE PELTON_BUILDING_CORE PELTON_PLUGIN_INSTALL_DIR="${PELTON_PLUGIN_INSTALL_DIR}")
+set_target_properties(pelton_core PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
+                                              EXPORT_NAME core OUTPUT_NAME pelton_core)
+pelton_target_warnings(pelton_core)
+
+install(TARGETS pelton_core EXPORT PeltonTargets
+        LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY include/pelton DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

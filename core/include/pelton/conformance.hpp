@@ -1,0 +1,42 @@
+#pragma once
+// Contract tests of each interface, run by `pelton selftest` (and ctest) against every
+// discovered component, in-tree or out-of-tree: plugin authors get them for free.
+#include <string>
+#include <vector>
+
+#include "pelton/interpolator.hpp"
+#include "pelton/kernel.hpp"
+#include "pelton/riemann.hpp"
+
+namespace pelton {
+
+struct CheckResult {
+  std::string check;   ///< short name, e.g. "consistency", "mirror-symmetry"
+  bool passed = false;
+  std::string detail;  ///< measured values, tolerance
+};
+
+/// Riemann solver contract: consistency (equal states give the physical flux in the
+/// moving frame), mirror symmetry, positivity of the interface density on strong cases
+/// (no NaN), agreement with the exact solver where the solver claims it (`exact` to 1e-7
+/// on the NUMERICS.md reference; others within their documented tolerance on weak waves).
+std::vector<CheckResult> check_riemann(const RiemannSolver& solver, const std::string& name);
+
+/// Kernel contract in 1D, 2D and 3D: integrates to 1, derivative matches finite
+/// differences, compact support, non-negative, monotone non-increasing. With
+/// h_over_dx > 0 (pass the schema default of the kernel's `h_over_dx`), also the first
+/// moment M1 = sum_j w_j (x_j - x_i) dW/dx_i on a uniform 1D lattice, |M1 - 1| <= 5e-3
+/// (NUMERICS.md section 2).
+std::vector<CheckResult> check_kernel(const Kernel& kernel, const std::string& name,
+                                      Real h_over_dx = 0);
+
+/// M1 = sum_j w_j (x_j - x_i) dW/dx_i on a uniform 1D lattice (dx = 1, h = h_over_dx);
+/// 1 for an exact discrete derivative of linear fields, see NUMERICS.md section 2.
+[[nodiscard]] Real lattice_first_moment(const Kernel& kernel, Real h_over_dx);
+
+/// Interpolator contract on scattered points in 1D (and 2D): reproduces polynomials up to
+/// order(); weights of each target sum to 1.
+std::vector<CheckResult> check_interpolator(const Interpolator& interp, const Kernel& kernel,
+                                            const std::string& name);
+
+}  // namespace pelton

@@ -1,0 +1,53 @@
+#pragma once
+// Coupling manager: joins particle (SPH-ALE) and mesh (FV) domains that overlap
+// (NUMERICS.md section 5). Per geometry change it tags cut/covered particles, computes
+// w_bar and x_bar and builds interpolation weights particles -> FV coupled ghosts; per
+// step it exchanges data and advances the domains (global step or FV sub-cycling).
+#include <memory>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "pelton/domain.hpp"
+#include "pelton/integrator.hpp"
+#include "pelton/interpolator.hpp"
+
+namespace pelton {
+
+enum class CouplingTimeStepping { global, subcycle };
+
+struct CouplingStats {
+  std::size_t cut = 0;       ///< particles partly covered by FV cells (last step)
+  std::size_t covered = 0;   ///< particles fully covered (w_bar = 0)
+  std::size_t retags = 0;    ///< geometry updates
+  std::size_t substeps = 0;  ///< FV steps taken in total
+  double seconds = 0;        ///< wall time spent in coupling work (tagging, weights, exchange)
+};
+
+class CouplingManager {
+ public:
+  /// `coupling` is the validated [coupling] table; `domains` all domains of the scene
+  /// by name. Throws SceneError (positioned via coupling.diag) for unsupported layouts.
+  CouplingManager(const Params& coupling, std::vector<std::pair<std::string, Domain*>> domains,
+                  std::shared_ptr<Interpolator> interpolator, const Context& ctx);
+  ~CouplingManager();
+
+  [[nodiscard]] CouplingTimeStepping time_stepping() const;
+  /// The step the run loop takes: global mode = min over all domains; subcycle = min
+  /// over particle domains only (FV sub-cycles inside advance()).
+  [[nodiscard]] Real stable_dt(Real cfl) const;
+  /// Advances every domain from t to t + dt, exchanging coupling data.
+  std::optional<StepFailure> advance(Integrator& integrator, Real t, Real dt, Real cfl);
+  /// Conserved totals of the coupled system (particles with w_bar, plus cells).
+  [[nodiscard]] Totals totals() const;
+  /// Samples of a domain with norm weights of the composite solution (particles: w_bar).
+  [[nodiscard]] Samples samples(const std::string& domain) const;
+  [[nodiscard]] const CouplingStats& stats() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace pelton

@@ -1,0 +1,154 @@
+#pragma once
+// Solver plugins create Domains: one discretisation (particles or cells) of a part of
+// the global domain. The core owns time integration (it combines state vectors), the
+// run loop, output and coupling; a Domain owns its discretisation and right-hand side.
+#include <array>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "pelton/boundary.hpp"
+#include "pelton/eos.hpp"
+#include "pelton/interpolator.hpp"
+#include "pelton/kernel.hpp"
+#include "pelton/params.hpp"
+#include "pelton/riemann.hpp"
+#include "pelton/types.hpp"
+
+namespace pelton {
+
+/// Initial primitive state at a point: rho and velocity (dim components).
+using InitialState = std::function<void(const Real* x, Real& rho, Real* v)>;
+
+/// Everything a component factory may need besides its own parameters.
+struct Context {
+  int dim = 1;
+  Tait eos;
+  std::array<Real, 3> gravity{0, 0, 0};
+  Box bounds;                              ///< the global domain
+  std::array<BoundarySpec, 6> boundaries;  ///< faces 2d (lower), 2d+1 (upper)
+  InitialState initial;                    ///< initial condition of the scene
+  std::string domain_name;                 ///< for solvers: the scene's domain name
+  /// Creates a nested component (kernel, riemann, ...) from its validated Params; the
+  /// returned object keeps its plugin library loaded.
+  std::function<std::shared_ptr<void>(Category, const Params&)> create;
+
+  template <class I>
+  [[nodiscard]] std::shared_ptr<I> make(const Params& p) const {
+    return std::static_pointer_cast<I>(create(I::category, p));
+  }
+};
+
+struct Totals {
+  Real mass = 0;
+  std::array<Real, 3> momentum{0, 0, 0};
+};
+
+/// Points of a domain for output and error norms.
+struct Samples {
+  int dim = 1;
+  std::vector<Real> x;       ///< n * dim
+  std::vector<Real> weight;  ///< volume each point represents in norms (0: not counted)
+  std::vector<Real> rho, p;
+  std::vector<Real> v;  ///< n * dim
+  [[nodiscard]] std::size_t size() const { return rho.size(); }
+};
+
+/// A failed state check: which point, where, what.
+struct Failure {
+  std::string what;  ///< e.g. "non-finite density", "negative volume", "vacuum in Riemann problem"
+  std::size_t index = 0;
+  std::array<Real, 3> x{0, 0, 0};
+  Real rho = 0;
+  std::array<Real, 3> v{0, 0, 0};
+};
+
+// ---- Coupling hooks (see core/include/pelton/coupling.hpp for the manager) -----------
+
+/// Points of another domain that act as neighbours in a particle domain's sums
+/// (FV cells in the overlap): positions, volumes, primitive state, transport velocity 0.
+struct ExternalPoints {
+  std::vector<Real> x;       ///< n * dim
+  std::vector<Real> volume;  ///< n
+  std::vector<Real> rho;     ///< n
+  std::vector<Real> v;       ///< n * dim
+  [[nodiscard]] std::size_t size() const { return volume.size(); }
+};
+
+/// What the coupling manager imposes on a particle domain.
+struct Overlap {
+  /// Per particle: effective volume w_bar and position x_bar with which the particle acts
+  /// on its neighbours (empty = no particle is cut). w_bar = 0: covered, acts on nobody.
+  std::vector<Real> w_bar;
+  std::vector<Real> x_bar;  ///< n * dim
+  ExternalPoints cells;     ///< FV cells acting as neighbours
+};
+
+class ParticleCoupling {
+ public:
+  virtual ~ParticleCoupling() = default;
+  [[nodiscard]] virtual std::size_t count() const = 0;
+  [[nodiscard]] virtual std::span<const Real> positions() const = 0;  ///< n * dim
+  [[nodiscard]] virtual std::span<const Real> volumes() const = 0;    ///< w_i
+  [[nodiscard]] virtual std::span<const Real> smoothing_lengths() const = 0;
+  [[nodiscard]] virtual std::span<const Real> densities() const = 0;
+  [[nodiscard]] virtual std::span<const Real> velocities() const = 0;  ///< n * dim
+  [[nodiscard]] virtual const Kernel& kernel() const = 0;
+  /// Used until the next call; called before each right-hand-side evaluation.
+  virtual void set_overlap(Overlap overlap) = 0;
+};
+
+class MeshCoupling {
+ public:
+  virtual ~MeshCoupling() = default;
+  [[nodiscard]] virtual Box region() const = 0;
+  [[nodiscard]] virtual std::size_t count() const = 0;
+  [[nodiscard]] virtual std::span<const Real> centres() const = 0;  ///< n * dim
+  [[nodiscard]] virtual std::span<const Real> volumes() const = 0;
+  [[nodiscard]] virtual std::span<const Real> lower_faces() const = 0;  ///< cell extents, n * dim
+  [[nodiscard]] virtual std::span<const Real> upper_faces() const = 0;
+  [[nodiscard]] virtual std::span<const Real> densities() const = 0;
+  [[nodiscard]] virtual std::span<const Real> velocities() const = 0;  ///< n * dim
+  /// Ghost cells that take their values from the coupling (faces of the region inside
+  /// the global domain); ghosts at global boundaries use the scene's boundary conditions.
+  [[nodiscard]] virtual std::span<const Real> coupled_ghost_positions() const = 0;  ///< m * dim
+  /// Values for those ghosts (rho: m, v: m * dim), used until the next call.
+  virtual void set_ghost_values(std::span<const Real> rho, std::span<const Real> v) = 0;
+};
+
+class Domain {
+ public:
+  static constexpr Category category = Category::solver;
+  virtual ~Domain() = default;
+
+  [[nodiscard]] virtual std::string method() const = 0;  ///< "sph" or "fv"
+  [[nodiscard]] virtual std::size_t points() const = 0;
+
+  // --- time integration: the core combines state vectors (Euler, SSP-RK2/3) ----------
+  /// The evolved unknowns (conserved variables, positions, volumes...), live.
+  [[nodiscard]] virtual std::span<Real> state() = 0;
+  /// Must be called after the integrator wrote state(): recompute primitives, neighbours.
+  virtual void state_changed(Real t) = 0;
+  /// d state / dt at the current state and time t. Returns a Failure (e.g. vacuum in a
+  /// Riemann problem) instead of garbage.
+  [[nodiscard]] virtual std::optional<Failure> rhs(Real t, std::span<Real> dudt) = 0;
+  /// Largest stable step for this CFL number at the current state.
+  [[nodiscard]] virtual Real stable_dt(Real cfl) const = 0;
+  /// After each complete step (e.g. re-sort particles, rebuild cell lists).
+  virtual void end_step(Real /*t*/) {}
+
+  // --- diagnostics -----------------------------------------------------------------------
+  [[nodiscard]] virtual Totals totals() const = 0;
+  [[nodiscard]] virtual Samples samples() const = 0;
+  /// Finite values, rho > 0, volumes > 0.
+  [[nodiscard]] virtual std::optional<Failure> check() const = 0;
+
+  // --- coupling ----------------------------------------------------------------------------
+  [[nodiscard]] virtual ParticleCoupling* particle_coupling() { return nullptr; }
+  [[nodiscard]] virtual MeshCoupling* mesh_coupling() { return nullptr; }
+};
+
+}  // namespace pelton

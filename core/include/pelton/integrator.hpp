@@ -1,0 +1,43 @@
+#pragma once
+// Explicit time integration shared by every domain (forward Euler, SSP-RK2, SSP-RK3 in
+// Shu-Osher form). The integrator only combines state vectors; domains provide rhs().
+#include <functional>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "pelton/domain.hpp"
+
+namespace pelton {
+
+enum class TimeScheme { euler, ssp_rk2, ssp_rk3 };
+std::optional<TimeScheme> time_scheme_from_string(std::string_view s);
+inline constexpr const char* time_scheme_names[] = {"euler", "ssp-rk2", "ssp-rk3"};
+
+/// A failure with the domain it happened in.
+struct StepFailure {
+  std::string domain;
+  Failure failure;
+};
+
+class Integrator {
+ public:
+  explicit Integrator(TimeScheme scheme) : scheme_(scheme) {}
+  [[nodiscard]] TimeScheme scheme() const { return scheme_; }
+  [[nodiscard]] int stages() const;
+
+  /// Advances `domains` together from t to t + dt. Before each stage's right-hand
+  /// sides, before_stage(stage_time) is called (coupling exchange); it may be empty.
+  /// Returns the first failure (Riemann vacuum reported by rhs), leaving states as they
+  /// were at the failing stage.
+  std::optional<StepFailure> step(std::span<Domain* const> domains,
+                                  std::span<const std::string> names, Real t, Real dt,
+                                  const std::function<void(Real)>& before_stage = {});
+
+ private:
+  TimeScheme scheme_;
+  std::vector<std::vector<Real>> u0_, k_;
+};
+
+}  // namespace pelton

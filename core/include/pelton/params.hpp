@@ -1,0 +1,155 @@
+#pragma once
+// Parameter schemas and validated parameter sets.
+//
+// Every component declares a Schema: the single source of its validation, its defaults
+// and its documentation (`pelton plugins NAME` prints it). The scene loader validates the
+// whole scene against the schemas before anything runs; components then read their
+// values through Params, which always holds a value (explicit or default) for every
+// declared key and remembers where each value came from, so that a later semantic check
+// can still report `scene.toml:LINE:COL: error: ...`.
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <variant>
+#include <vector>
+
+#include "pelton/types.hpp"
+
+namespace pelton {
+
+class Schema;
+class Registry;
+
+enum class Category { solver, kernel, riemann, interpolator };
+inline constexpr Category all_categories[] = {Category::solver, Category::kernel,
+                                              Category::riemann, Category::interpolator};
+[[nodiscard]] const char* to_string(Category c);
+[[nodiscard]] std::optional<Category> category_from_string(std::string_view s);
+
+/// Where a value came from: a scene file position, or a command-line override.
+struct SourcePos {
+  std::string file;  ///< scene path, or "--set" for command-line overrides
+  int line = 0;      ///< 1-based; 0 = unknown
+  int column = 0;
+  [[nodiscard]] std::string str() const;  ///< "file:line:col" (or "file" when unknown)
+};
+
+struct Diagnostic {
+  SourcePos pos;
+  std::string message;  ///< without the "error: " prefix
+  [[nodiscard]] std::string str() const { return pos.str() + ": error: " + message; }
+};
+
+/// A list of scene problems. Thrown as a whole so that every problem is reported at once.
+class SceneError : public std::runtime_error {
+ public:
+  explicit SceneError(std::vector<Diagnostic> diags);
+  [[nodiscard]] const std::vector<Diagnostic>& diagnostics() const { return diags_; }
+
+ private:
+  std::vector<Diagnostic> diags_;
+};
+
+enum class ParamType { real, integer, boolean, string, choice, real_array, component, table };
+[[nodiscard]] const char* to_string(ParamType t);
+
+using ParamValue = std::variant<Real, std::int64_t, bool, std::string, std::vector<Real>>;
+
+/// One declared parameter. Built with the chainable setters of Schema.
+struct ParamSpec {
+  std::string name;
+  ParamType type = ParamType::real;
+  std::string doc;
+  bool required = false;
+  std::optional<ParamValue> default_value;
+  std::optional<Real> min, max;      ///< inclusive bounds (numbers and array entries)
+  bool min_exclusive = false;        ///< strict lower bound (e.g. densities > 0)
+  std::vector<std::string> choices;  ///< for ParamType::choice
+  std::size_t min_length = 0, max_length = SIZE_MAX;  ///< for real_array
+  Category category = Category::kernel;  ///< for ParamType::component
+  std::string default_type;              ///< component used when the key is absent
+  /// For ParamType::table: the nested table's schema. For ParamType::component with
+  /// local alternatives (core tables such as `initial`): type name -> schema, used
+  /// instead of the registry.
+  std::shared_ptr<const Schema> nested;
+  std::shared_ptr<const std::vector<std::pair<std::string, Schema>>> alternatives;
+
+  ParamSpec& def(ParamValue v) { default_value = std::move(v); return *this; }
+  ParamSpec& require() { required = true; return *this; }
+  ParamSpec& range(Real lo, Real hi) { min = lo; max = hi; return *this; }
+  ParamSpec& at_least(Real lo) { min = lo; return *this; }
+  ParamSpec& positive() { min = 0.0; min_exclusive = true; return *this; }
+  ParamSpec& length(std::size_t lo, std::size_t hi) { min_length = lo; max_length = hi; return *this; }
+  [[nodiscard]] std::string describe() const;  ///< one line: type, default, range/choices, doc
+};
+
+/// Ordered list of parameters of one component (or of a scene section).
+class Schema {
+ public:
+  ParamSpec& real(std::string name, std::string doc);
+  ParamSpec& integer(std::string name, std::string doc);
+  ParamSpec& boolean(std::string name, std::string doc);
+  ParamSpec& string(std::string name, std::string doc);
+  ParamSpec& choice(std::string name, std::vector<std::string> choices, std::string doc);
+  ParamSpec& reals(std::string name, std::string doc);
+  /// A nested component: a table `{ type = "NAME", ... }` (or just the string "NAME")
+  /// whose remaining keys are validated against that component's schema.
+  ParamSpec& component(std::string name, Category c, std::string default_type, std::string doc);
+  /// A nested table with a fixed schema (e.g. `left = { rho = 1100.0, u = 0.0 }`).
+  ParamSpec& table(std::string name, Schema nested, std::string doc);
+  /// A table `{ type = "ALT", ... }` whose keys are validated against the alternative's schema.
+  ParamSpec& variant(std::string name, std::vector<std::pair<std::string, Schema>> alternatives,
+                     std::string default_type, std::string doc);
+
+  [[nodiscard]] const std::vector<ParamSpec>& specs() const { return specs_; }
+  [[nodiscard]] const ParamSpec* find(std::string_view name) const;
+
+ private:
+  ParamSpec& add(std::string name, ParamType t, std::string doc);
+  std::vector<ParamSpec> specs_;
+};
+
+/// Validated parameters of one component or scene table. Cheap to copy (shared).
+/// Every key declared in the schema has a value (defaults are filled in by the validator).
+class Params {
+ public:
+  struct Impl;
+  Params();
+  explicit Params(std::shared_ptr<const Impl> impl);
+
+  [[nodiscard]] bool has(std::string_view key) const;
+  [[nodiscard]] Real real(std::string_view key) const;  ///< integers are accepted too
+  [[nodiscard]] std::int64_t integer(std::string_view key) const;
+  [[nodiscard]] bool boolean(std::string_view key) const;
+  [[nodiscard]] std::string string(std::string_view key) const;
+  [[nodiscard]] std::vector<Real> reals(std::string_view key) const;
+  /// Nested table (a component's parameters, or a sub-table such as `left`).
+  [[nodiscard]] Params sub(std::string_view key) const;
+  /// For a component value: the component name (its `type`).
+  [[nodiscard]] std::string type() const;
+  [[nodiscard]] std::vector<std::string> keys() const;
+  [[nodiscard]] std::string path() const;  ///< dotted path of this table, e.g. "domains.sph.kernel"
+  [[nodiscard]] SourcePos pos(std::string_view key = {}) const;  ///< where key (or this table) was given
+  /// A positioned diagnostic for `key` (or the table itself), for checks a schema cannot express.
+  [[nodiscard]] Diagnostic diag(std::string_view key, std::string message) const;
+  /// Throws SceneError with diag(key, message).
+  [[noreturn]] void fail(std::string_view key, std::string message) const;
+
+  /// Validates TOML text against `schema` and fills defaults. Nested components are
+  /// validated against their own schemas through `registry` (loading their plugins);
+  /// without a registry they are not allowed. Throws SceneError. For tests and for
+  /// conformance checks outside a scene.
+  static Params from_toml(std::string_view toml_text, const Schema& schema,
+                          std::string_view name = "<params>", Registry* registry = nullptr);
+  /// All defaults of `schema` (throws SceneError if a key is required).
+  static Params defaults(const Schema& schema, std::string_view type_name = {});
+
+  [[nodiscard]] const Impl& impl() const { return *impl_; }
+
+ private:
+  std::shared_ptr<const Impl> impl_;
+};
+
+}  // namespace pelton

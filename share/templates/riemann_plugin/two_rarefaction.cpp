@@ -1,0 +1,67 @@
+// Template Riemann solver plugin: the two-rarefaction approximation for the barotropic
+// Tait system (exact when both waves are rarefactions, very good for water).
+//
+// What a Riemann plugin must do (see docs/plugin-guide.md):
+//  - solve the *moving* problem: sample the self-similar solution on the ray x/t = s;
+//  - return fluxes in the interface frame: mass = rho (u - s), momentum = rho u (u - s) + p;
+//  - report ok = false instead of returning garbage when there is no solution (vacuum).
+// PointwiseRiemann turns the inline flux() below into the batched solve() the solvers call.
+#include <pelton/plugin.hpp>
+#include <pelton/riemann.hpp>
+
+#include <cmath>
+
+namespace {
+
+using pelton::Real;
+
+class TwoRarefaction final : public pelton::PointwiseRiemann<TwoRarefaction> {
+ public:
+  TwoRarefaction(const pelton::Tait& eos, Real vacuum_tolerance)
+      : PointwiseRiemann(eos), vacuum_tolerance_(vacuum_tolerance) {}
+
+  [[nodiscard]] pelton::RiemannFlux flux(pelton::RiemannState l, pelton::RiemannState r, Real s) const {
+    const Real gm1 = eos_.gamma - 1.0;
+    const Real cl = eos_.sound_speed(l.rho), cr = eos_.sound_speed(r.rho);
+    // Both Riemann invariants carried through rarefactions (NUMERICS.md section 4).
+    const Real c_star = 0.5 * (cl + cr) - 0.25 * gm1 * (r.u - l.u);
+    const Real u_star = 0.5 * (l.u + r.u) + (cl - cr) / gm1;
+    if (c_star <= vacuum_tolerance_ * eos_.c0) return {0.0, 0.0, false};  // cavitation
+
+    pelton::RiemannState e{};
+    const Real k = 2.0 / (eos_.gamma + 1.0);
+    if (s <= l.u - cl) {
+      e = l;
+    } else if (s < u_star - c_star) {  // inside the left fan
+      const Real c = k * (cl + 0.5 * gm1 * (l.u - s));
+      e = {eos_.density_from_sound_speed(c), s + c};
+    } else if (s <= u_star + c_star) {
+      e = {eos_.density_from_sound_speed(c_star), u_star};
+    } else if (s < r.u + cr) {  // inside the right fan
+      const Real c = k * (cr - 0.5 * gm1 * (r.u - s));
+      e = {eos_.density_from_sound_speed(c), s - c};
+    } else {
+      e = r;
+    }
+    return pelton::physical_flux(eos_, e, s);
+  }
+
+ private:
+  Real vacuum_tolerance_;
+};
+
+void register_components(pelton::Host& host) {
+  pelton::Schema schema;
+  schema.real("vacuum_tolerance", "star sound speed, relative to c0, below which the interface is reported as vacuum")
+      .def(1e-6)
+      .range(0.0, 0.5);
+  host.add<pelton::RiemannSolver>(
+      "two-rarefaction", "two-rarefaction approximate Riemann solver (template plugin)", schema,
+      [](const pelton::Params& p, const pelton::Context& ctx) {
+        return std::make_shared<TwoRarefaction>(ctx.eos, p.real("vacuum_tolerance"));
+      });
+}
+
+}  // namespace
+
+PELTON_PLUGIN("two-rarefaction", "1.0.0", register_components)
