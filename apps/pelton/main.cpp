@@ -11,6 +11,7 @@
 
 #include "pelton/conformance.hpp"
 #include "pelton/log.hpp"
+#include "pelton/output.hpp"
 #include "pelton/registry.hpp"
 #include "pelton/scene.hpp"
 #include "pelton/simulation.hpp"
@@ -73,6 +74,33 @@ int cmd_run(const std::string& scene_file, const std::vector<std::string>& sets,
   log().info("{}", summary);
   log().info("results in {}/ (summary.json, final.csv)", output);
   return r.exit_code == 0 ? kOk : kNumerical;
+}
+
+int cmd_reference(const std::string& scene_file, const std::vector<std::string>& sets, std::size_t points,
+                  std::string output) {
+  Registry reg(Registry::default_search_path());
+  const Scene scene = Scene::load(scene_file, parse_overrides(sets), reg);
+  if (!scene.reference()) {
+    std::cerr << "pelton: error: " << scene_file << " has no exact reference solution (" << scene.reference_name()
+              << ")\n";
+    return kBadInput;
+  }
+  const Context& ctx = scene.context();
+  const Real t = scene.run().real("end_time");
+  const Real a = ctx.bounds.lower[0], b = ctx.bounds.upper[0];
+  std::string csv = "x,rho,u,p\n";
+  std::array<Real, 3> x{0, 0, 0}, v{0, 0, 0};
+  for (std::size_t i = 0; i < points; ++i) {
+    x[0] = a + (b - a) * (static_cast<Real>(i) + 0.5) / static_cast<Real>(points);
+    Real rho = 0;
+    scene.reference()(x.data(), t, rho, v.data());
+    csv += fmt::format("{:.17g},{:.17g},{:.17g},{:.17g}\n", x[0], rho, v[0], ctx.eos.pressure(rho));
+  }
+  if (output.empty()) output = fs::path(scene_file).stem().string() + "_reference.csv";
+  write_file_atomic(output, csv);
+  std::cout << fmt::format("{}: {} at t = {:.6g} s, {} points -> {}\n", scene_file, scene.reference_name(), t,
+                           points, output);
+  return kOk;
 }
 
 std::pair<std::optional<Category>, std::string> split_name(const std::string& arg) {
@@ -150,7 +178,11 @@ int cmd_selftest(const std::vector<std::string>& only) {
   for (const auto& n : reg.names(Category::kernel)) {
     auto k = std::static_pointer_cast<Kernel>(make(Category::kernel, n));
     if (!probe_kernel || n == "wendland-c2") probe_kernel = k;
-    if (wanted(Category::kernel, n)) report("kernel/" + n, check_kernel(*k, n));
+    // The lattice first-moment check runs at the kernel's default h_over_dx: the value a
+    // scene gets when it does not choose one (the kernel-moment trap, NUMERICS.md 2).
+    const Params kp = Params::defaults(reg.info(Category::kernel, n).schema, n);
+    const Real h_over_dx = kp.has("h_over_dx") ? kp.real("h_over_dx") : 0.0;
+    if (wanted(Category::kernel, n)) report("kernel/" + n, check_kernel(*k, n, h_over_dx));
   }
   for (const auto& n : reg.names(Category::riemann))
     if (wanted(Category::riemann, n))
@@ -200,6 +232,13 @@ int main(int argc, char** argv) {
   auto* plugins = app.add_subcommand("plugins", "List components by category, or one component's parameters");
   plugins->add_option("name", plugin_name, "component name (or category/name)");
 
+  std::size_t ref_points = 4000;
+  auto* reference = app.add_subcommand("reference", "Sample the scene's exact solution at run.end_time into a CSV");
+  reference->add_option("scene", scene_file, "scene file (TOML)")->required();
+  reference->add_option("--set", sets, "override a scene key: dotted.key=VALUE");
+  reference->add_option("--points", ref_points, "number of sample points along x")->capture_default_str()->check(CLI::Range(2, 100000000));
+  reference->add_option("-o,--output", output, "CSV file (default: SCENE_reference.csv)");
+
   std::vector<std::string> only;
   auto* selftest = app.add_subcommand("selftest", "Run the interface contract tests against every discovered component");
   selftest->add_option("names", only, "only these components (name or category/name)");
@@ -217,6 +256,7 @@ int main(int argc, char** argv) {
   try {
     if (*run) return cmd_run(scene_file, sets, output, !no_progress);
     if (*check) return cmd_check(scene_file, sets);
+    if (*reference) return cmd_reference(scene_file, sets, ref_points, output);
     if (*plugins) return cmd_plugins(plugin_name);
     if (*selftest) return cmd_selftest(only);
   } catch (const SceneError& e) {
