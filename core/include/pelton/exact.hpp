@@ -12,7 +12,9 @@ class ExactRiemann {
  public:
   /// Newton on f_L(rho*) + f_R(rho*) + u_R - u_L = 0 from the two-rarefaction start.
   /// Returns nullopt when the data create vacuum (cavitation):
-  /// u_R - u_L >= 2 (c_L + c_R) / (gamma - 1).
+  /// u_R - u_L >= 2 (c_L + c_R) / (gamma - 1), and for invalid data (rho <= 0, NaN).
+  /// Bracketed (never diverges); stops when |F| reaches its rounding level, which near
+  /// vacuum (F' = c/rho -> 0) is what keeps the iteration count at 0-5.
   static std::optional<ExactRiemann> solve(const Tait& eos, RiemannState left, RiemannState right);
 
   [[nodiscard]] Real rho_star() const { return rho_star_; }

@@ -1,0 +1,3 @@
+pelton_add_plugin(pelton_riemann_exact PLUGIN exact
+  COMPONENTS riemann/exact
+  SOURCES exact_plugin.cpp)

@@ -1,0 +1,3 @@
+pelton_add_plugin(pelton_riemann_linearized PLUGIN linearized
+  COMPONENTS riemann/linearized
+  SOURCES linearized_plugin.cpp)
