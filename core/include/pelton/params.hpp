@@ -30,7 +30,7 @@ inline constexpr Category all_categories[] = {Category::solver, Category::kernel
 
 /// Where a value came from: a scene file position, or a command-line override.
 struct SourcePos {
-  std::string file;  ///< scene path, or "--set" for command-line overrides
+  std::string file;  ///< scene path; "--set KEY" for an override's value, "--set" for a malformed override
   int line = 0;      ///< 1-based; 0 = unknown
   int column = 0;
   [[nodiscard]] std::string str() const;  ///< "file:line:col" (or "file" when unknown)

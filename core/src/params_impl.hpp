@@ -1,0 +1,44 @@
+#pragma once
+// Private to the core: the validated contents behind pelton::Params, and the helpers that
+// turn toml++ source regions into SourcePos.
+#include <toml++/toml.h>
+
+#include <functional>
+#include <map>
+#include <memory>
+#include <set>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "pelton/params.hpp"
+
+namespace pelton {
+
+struct Params::Impl {
+  std::string path;  ///< dotted path of this table ("" for a root)
+  std::string type;  ///< component / alternative name; "" for plain tables
+  SourcePos pos;     ///< where the table (or the component value) was given
+  /// Validated values with defaults filled in; nested tables and components included
+  /// (components with their `type` key), so that the tree can be printed as TOML.
+  toml::table values;
+  std::vector<std::string> keys;  ///< keys with a value, in schema (or scene) order
+  std::map<std::string, SourcePos, std::less<>> key_pos;  ///< absent: defaulted (use pos)
+  std::map<std::string, std::shared_ptr<const Impl>, std::less<>> subs;
+  // Validation bookkeeping, so that later semantic checks skip what is already reported.
+  bool ok = true;  ///< no diagnostic anywhere in this table's subtree
+  std::set<std::string, std::less<>> invalid;  ///< scalar keys whose value was rejected or missing
+};
+
+/// Overrides are parsed as one-line TOML documents whose source path is "--set KEY"; a
+/// line number there would only point into that synthetic document, so it is dropped.
+inline constexpr std::string_view override_source_prefix = "--set";
+
+inline SourcePos to_pos(const toml::source_region& s, const SourcePos& fallback) {
+  if (!s.path || s.begin.line == 0) return fallback;
+  const std::string& file = *s.path;
+  if (file.rfind(override_source_prefix, 0) == 0) return {file, 0, 0};
+  return {file, static_cast<int>(s.begin.line), static_cast<int>(s.begin.column)};
+}
+
+}  // namespace pelton

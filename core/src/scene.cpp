@@ -1,0 +1,576 @@
+// Scene files: parsing, overrides, validation of the whole scene, run context and
+// reference solution (see scene.hpp and docs/scenes.md).
+#include "pelton/scene.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include "params_impl.hpp"
+#include "params_validator.hpp"
+#include "pelton/exact.hpp"
+#include "scene_schema.hpp"
+
+namespace pelton {
+
+using detail::describe_node;
+using detail::format_real;
+using detail::join;
+using detail::pos_of;
+
+// ---- overrides ------------------------------------------------------------------------------
+
+namespace {
+
+std::string_view trim(std::string_view s) {
+  const auto space = [](char c) { return std::isspace(static_cast<unsigned char>(c)) != 0; };
+  while (!s.empty() && space(s.front())) s.remove_prefix(1);
+  while (!s.empty() && space(s.back())) s.remove_suffix(1);
+  return s;
+}
+
+std::vector<std::string> split_key(std::string_view key) {
+  std::vector<std::string> out;
+  std::size_t start = 0;
+  while (true) {
+    const std::size_t dot = key.find('.', start);
+    out.emplace_back(key.substr(start, dot == std::string_view::npos ? std::string_view::npos : dot - start));
+    if (dot == std::string_view::npos) return out;
+    start = dot + 1;
+  }
+}
+
+bool bare_key(std::string_view s) {
+  return !s.empty() && std::all_of(s.begin(), s.end(), [](char c) {
+    return std::isalnum(static_cast<unsigned char>(c)) != 0 || c == '_' || c == '-';
+  });
+}
+
+/// TOML basic-string escaping, so that a value taken as text still goes through the parser
+/// (and so carries the override's source name like every other overridden value).
+std::string toml_quoted(std::string_view s) {
+  std::string out = "\"";
+  for (char c : s) {
+    const auto u = static_cast<unsigned char>(c);
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += c;
+    } else if (u < 0x20 || u == 0x7f) {
+      out += fmt::format("\\u{:04X}", static_cast<unsigned>(u));
+    } else {
+      out += c;
+    }
+  }
+  return out + "\"";
+}
+
+std::string override_file(const Override& o) { return fmt::format("{} {}", override_source_prefix, o.key); }
+
+/// `v = VALUE` as TOML; if that is not exactly one valid value, VALUE is a string.
+toml::table parse_value(const Override& o) {
+  const std::string file = override_file(o);
+  if (o.value.find_first_of("\r\n") == std::string::npos) {
+    try {
+      toml::table t = toml::parse(std::string_view("v = " + o.value), std::string_view(file));
+      if (t.size() == 1 && t.contains("v")) return t;
+    } catch (const toml::parse_error&) {
+      // not TOML: taken as text below
+    }
+  }
+  return toml::parse(std::string_view("v = " + toml_quoted(o.value)), std::string_view(file));
+}
+
+void apply_override(toml::table& doc, const Override& o, std::vector<Diagnostic>& diags) {
+  const std::string file = override_file(o);
+  const std::vector<std::string> path = split_key(o.key);
+  toml::table* cur = &doc;
+  std::string walked;
+  for (std::size_t i = 0; i + 1 < path.size(); ++i) {
+    walked = detail::join_path(walked, path[i]);
+    toml::node* n = cur->get(path[i]);
+    if (!n) {
+      // An empty table parsed from the override, so that it carries the override's name.
+      toml::table holder = toml::parse(std::string_view("v = {}"), std::string_view(file));
+      toml::table& t = *holder.get("v")->as_table();
+      t.is_inline(false);
+      n = cur->insert_or_assign(path[i], std::move(t)).first->second.as_table();
+    } else if (!n->is_table()) {
+      Diagnostic d;
+      d.pos.file = file;
+      d.message = fmt::format("cannot set {}: {} is {}, not a table", o.key, walked, describe_node(*n));
+      diags.push_back(std::move(d));
+      return;
+    }
+    cur = n->as_table();
+  }
+  toml::table value = parse_value(o);
+  value.get("v")->visit([&](auto&& v) { cur->insert_or_assign(path.back(), std::move(v)); });
+}
+
+}  // namespace
+
+Override parse_override(std::string_view arg) {
+  const auto fail = [](std::string message) -> Override {
+    throw SceneError(std::vector<Diagnostic>{{SourcePos{std::string(override_source_prefix), 0, 0}, std::move(message)}});
+  };
+  const std::size_t eq = arg.find('=');
+  if (eq == std::string_view::npos) return fail(fmt::format("override '{}' has no '='; expected KEY=VALUE", arg));
+  const std::string_view key = trim(arg.substr(0, eq));
+  if (key.empty()) return fail(fmt::format("override '{}' has an empty key; expected KEY=VALUE", arg));
+  for (const auto& seg : split_key(key)) {
+    if (seg.empty()) return fail(fmt::format("override key '{}' has an empty part", key));
+    if (!bare_key(seg))
+      return fail(fmt::format("override key '{}': '{}' may only contain letters, digits, '_' and '-'", key, seg));
+  }
+  return {std::string(key), std::string(trim(arg.substr(eq + 1)))};
+}
+
+// ---- validation of the whole scene -------------------------------------------------------------
+
+namespace {
+
+BoundaryType boundary_type(const std::string& name) {
+  if (name == "periodic") return BoundaryType::periodic;
+  if (name == "transmissive") return BoundaryType::transmissive;
+  if (name == "inlet") return BoundaryType::inlet;
+  if (name == "outlet") return BoundaryType::outlet;
+  return BoundaryType::wall;
+}
+
+struct Built {
+  Params root;
+  Context context;
+  ReferenceSolution reference;
+  std::string reference_name;
+};
+
+/// Validates the core tables in dependency order (run -> fluid, geometry -> boundary ->
+/// initial), then every domain and the coupling against their components' schemas.
+class SceneBuilder {
+ public:
+  SceneBuilder(const toml::table& doc, std::string file, Registry& registry, std::vector<Diagnostic>& diags)
+      : doc_(doc), file_(std::move(file)), root_pos_{file_, 1, 1}, v_(&registry, nullptr, diags),
+        registry_(registry) {}
+
+  Built build() {
+    auto root = std::make_shared<Params::Impl>();
+    root->pos = root_pos_;
+    unknown_tables();
+
+    const std::size_t core_start = v_.error_count();
+    add(*root, "run", stage_run());
+    add(*root, "fluid", stage_fluid());
+    add(*root, "geometry", stage_geometry());
+    add(*root, "boundary", stage_boundary());
+    add(*root, "initial", stage_initial());
+    core_ok_ = v_.error_count() == core_start;
+
+    Built out;
+    out.context = context();
+    reference(out);
+
+    add(*root, "domains", stage_domains(out.context));
+    if (domain_count_ > 1 || doc_.contains("coupling")) add(*root, "coupling", stage_coupling(out.context));
+    out.root = Params(std::move(root));
+    return out;
+  }
+
+ private:
+  SourcePos pos_at(const toml::node* n, const SourcePos& fallback) const { return n ? pos_of(*n, fallback) : fallback; }
+
+  /// Validates a top-level table. A value that is not a table is reported once; what its
+  /// absence would add (missing required keys) is not reported on top.
+  std::shared_ptr<Params::Impl> core_table(const std::string& key, const Schema& schema) {
+    const toml::node* n = doc_.get(key);
+    if (n && !n->is_table()) {
+      const SourcePos pos = pos_of(*n, root_pos_);
+      v_.error(pos, fmt::format("{}: expected a table, got {}", key, describe_node(*n)));
+      std::vector<Diagnostic> ignored;
+      auto impl = detail::Validator(nullptr, nullptr, ignored).table(nullptr, schema, key, pos);
+      impl->ok = false;
+      return impl;
+    }
+    const toml::table* t = n ? n->as_table() : nullptr;
+    return v_.table(t, schema, key, pos_at(t, root_pos_));
+  }
+
+  static bool valid(const Params& p, std::string_view key) { return !p.impl().invalid.contains(key); }
+
+  void add(Params::Impl& root, const std::string& key, std::shared_ptr<Params::Impl> impl) {
+    if (const toml::node* n = doc_.get(key)) root.key_pos.emplace(key, pos_of(*n, root_pos_));
+    toml::table copy = impl->values;
+    if (!impl->type.empty()) copy.insert_or_assign("type", impl->type);
+    root.values.insert_or_assign(key, std::move(copy));
+    root.keys.push_back(key);
+    root.subs.emplace(key, std::move(impl));
+  }
+
+  void unknown_tables() {
+    const std::vector<std::string> valid_tables(detail::scene_tables.begin(), detail::scene_tables.end());
+    for (auto&& [key, value] : doc_) {
+      if (std::find(valid_tables.begin(), valid_tables.end(), key.str()) != valid_tables.end()) continue;
+      v_.error(to_pos(key.source(), pos_of(value, root_pos_)),
+               fmt::format("unknown table {}{}", key.str(), detail::suggest(key.str(), valid_tables)));
+    }
+  }
+
+  std::shared_ptr<Params::Impl> stage_run() {
+    // The dimension shapes every other table: read it first, and if it is itself invalid,
+    // do not add array-length errors that would only repeat that mistake.
+    const toml::node* run = doc_.get("run");
+    if (const toml::node* d = run && run->is_table() ? run->as_table()->get("dimension") : nullptr) {
+      const auto* i = d->as_integer();
+      dim_ok_ = i && i->get() >= 1 && i->get() <= 3;
+      if (dim_ok_) dim_ = static_cast<int>(i->get());
+    }
+    return core_table("run", detail::run_schema());
+  }
+
+  std::shared_ptr<Params::Impl> stage_fluid() {
+    auto impl = core_table("fluid", detail::fluid_schema(dim_ok_ ? dim_ : 0));
+    // Invalid values were replaced by their defaults: the EOS is always usable, and
+    // checks that depend on it run only when it is the one the scene asked for.
+    const Params p(impl);
+    eos_.rho0 = p.real("rho0");
+    eos_.c0 = p.real("c0");
+    eos_.gamma = p.real("gamma");
+    eos_ok_ = valid(p, "rho0") && valid(p, "c0") && valid(p, "gamma");
+    const auto g = p.reals("gravity");
+    for (std::size_t d = 0; d < g.size() && d < 3; ++d) gravity_[d] = g[d];
+    return impl;
+  }
+
+  std::shared_ptr<Params::Impl> stage_geometry() {
+    auto impl = core_table("geometry", detail::geometry_schema(dim_ok_ ? dim_ : 0));
+    const Params p(impl);
+    const auto lo = p.reals("lower"), hi = p.reals("upper");
+    geometry_ok_ = valid(p, "lower") && valid(p, "upper");
+    for (std::size_t d = 0; d < lo.size() && d < hi.size() && d < 3; ++d) {
+      bounds_.lower[d] = lo[d];
+      bounds_.upper[d] = hi[d];
+      if (geometry_ok_ && !(hi[d] > lo[d])) {
+        v_.error(p.pos("upper"), fmt::format("geometry.upper[{}] = {} must be greater than geometry.lower[{}] = {}", d,
+                                             format_real(hi[d]), d, format_real(lo[d])));
+        geometry_ok_ = false;
+      }
+    }
+    return impl;
+  }
+
+  std::shared_ptr<Params::Impl> stage_boundary() {
+    const toml::node* node = doc_.get("boundary");
+    if (const toml::table* t = node ? node->as_table() : nullptr; t && dim_ok_) {
+      std::vector<std::string> faces;
+      for (int f = 0; f < 2 * dim_; ++f) faces.emplace_back(detail::face_names[static_cast<std::size_t>(f)]);
+      for (auto&& [key, value] : *t) {
+        const auto at = std::find(detail::face_names.begin(), detail::face_names.end(), key.str());
+        if (at - detail::face_names.begin() < 2 * dim_ || at == detail::face_names.end()) continue;
+        v_.error(to_pos(key.source(), pos_of(value, root_pos_)),
+                 fmt::format("boundary.{}: the scene is {}D (run.dimension = {}); its faces are {}", key.str(), dim_,
+                             dim_, join(faces)));
+      }
+    }
+    auto impl = core_table("boundary", detail::boundary_schema());
+    const Params p(impl);
+
+    // A face whose type was rejected takes part in no further check.
+    static constexpr std::array<std::string_view, 5> types{"wall", "periodic", "transmissive", "inlet", "outlet"};
+    std::array<bool, 6> known{};
+    for (std::size_t f = 0; f < 6; ++f) {
+      const Params b = p.sub(detail::face_names[f]);
+      known[f] = std::find(types.begin(), types.end(), b.type()) != types.end();
+      if (!known[f]) continue;
+      BoundarySpec& spec = boundaries_[f];
+      spec.type = boundary_type(b.type());
+      if (spec.type == BoundaryType::inlet) {
+        spec.u = b.real("u");
+        spec.U0 = b.real("U0");
+        spec.frequency = b.real("frequency");
+      } else if (spec.type == BoundaryType::outlet) {
+        spec.p = b.real("p");
+        if (eos_ok_ && valid(b, "p") && !(spec.p > -eos_.B()))
+          v_.error(b.pos("p"), fmt::format("{}.p = {} is out of range; valid: > -B = {} (tension limit of the fluid)",
+                                           b.path(), format_real(spec.p), format_real(-eos_.B())));
+      }
+    }
+    static constexpr const char* axes[] = {"x", "y", "z"};
+    for (int d = 0; d < dim_; ++d) {
+      const auto lo = static_cast<std::size_t>(2 * d), hi = lo + 1;
+      if (!known[lo] || !known[hi]) continue;
+      const bool plo = boundaries_[lo].type == BoundaryType::periodic, phi = boundaries_[hi].type == BoundaryType::periodic;
+      if (plo == phi) continue;
+      const std::string_view pf = detail::face_names[plo ? lo : hi], other = detail::face_names[plo ? hi : lo];
+      v_.error(p.pos(pf), fmt::format("boundary.{} is periodic but boundary.{} is '{}'; periodic must be set on both "
+                                      "faces of the {} axis",
+                                      pf, other, p.sub(other).type(), axes[d]));
+    }
+    x_periodic_ = known[0] && boundaries_[0].type == BoundaryType::periodic && boundaries_[1].type == BoundaryType::periodic;
+    return impl;
+  }
+
+  std::shared_ptr<Params::Impl> stage_initial() {
+    const toml::node* n = doc_.get("initial");
+    const Schema schema = detail::initial_schema(eos_.rho0, bounds_.upper[0] - bounds_.lower[0]);
+    const ParamSpec& spec = *schema.find("initial");
+    if (!n) {
+      v_.error(root_pos_, fmt::format("missing required table [initial] (type = one of {})",
+                                      "riemann, uniform, acoustic-wave"));
+      return detail::Validator::placeholder("initial", root_pos_, {});
+    }
+    auto impl = v_.variant(n, spec, "initial", pos_of(*n, root_pos_));
+    const Params p(impl);
+
+    const Real lo = bounds_.lower[0], hi = bounds_.upper[0];
+    if (p.type() == "riemann" && geometry_ok_ && valid(p, "x0")) {
+      const Real x0 = p.real("x0");
+      if (!(x0 > lo && x0 < hi))
+        v_.error(p.pos("x0"), fmt::format("initial.x0 = {} is outside the domain; valid: ({}, {})", format_real(x0), lo, hi));
+    } else if (p.type() == "acoustic-wave" && geometry_ok_ && x_periodic_ && valid(p, "wavelength")) {
+      const Real waves = (hi - lo) / p.real("wavelength");
+      if (std::abs(waves - std::round(waves)) > 1e-9 * std::max<Real>(1.0, waves) || std::round(waves) < 1.0)
+        v_.error(p.pos("wavelength"),
+                 fmt::format("initial.wavelength = {} does not fit the periodic domain: its length {} must be a whole "
+                             "number of wavelengths",
+                             format_real(p.real("wavelength")), format_real(hi - lo)));
+    }
+    if (impl->ok) initial_ = p;
+    return impl;
+  }
+
+  Context context() const {
+    Context ctx;
+    ctx.dim = dim_;
+    ctx.eos = eos_;
+    ctx.gravity = gravity_;
+    ctx.bounds = bounds_;
+    ctx.boundaries = boundaries_;
+    return ctx;
+  }
+
+  /// Initial state and exact reference (docs/scenes.md, [initial]).
+  void reference(Built& out) const {
+    if (initial_.type().empty()) return;
+    const int dim = dim_;
+    const Tait eos = eos_;
+    const Params p = initial_;
+    const auto put = [dim](Real* v, Real u) {
+      v[0] = u;
+      for (int d = 1; d < dim; ++d) v[d] = 0.0;
+    };
+
+    if (p.type() == "riemann") {
+      const Real x0 = p.real("x0");
+      const RiemannState left{p.sub("left").real("rho"), p.sub("left").real("u")};
+      const RiemannState right{p.sub("right").real("rho"), p.sub("right").real("u")};
+      out.context.initial = [=](const Real* x, Real& rho, Real* v) {
+        const RiemannState s = x[0] < x0 ? left : right;
+        rho = s.rho;
+        put(v, s.u);
+      };
+      const auto exact = ExactRiemann::solve(eos, left, right);
+      if (!exact) {
+        // Cavitating data are a legitimate scene: the run itself must fail (exit 3).
+        out.reference_name = "none (vacuum)";
+        return;
+      }
+      out.reference = [=, sol = *exact](const Real* x, Real t, Real& rho, Real* v) {
+        const RiemannState s = t > 0 ? sol.sample((x[0] - x0) / t) : (x[0] < x0 ? left : right);
+        rho = s.rho;
+        put(v, s.u);
+      };
+      out.reference_name = "exact-riemann";
+    } else if (p.type() == "uniform") {
+      const Real rho0 = p.real("rho"), u0 = p.real("u");
+      const auto constant = [=](const Real*, Real& rho, Real* v) {
+        rho = rho0;
+        put(v, u0);
+      };
+      out.context.initial = constant;
+      const BoundarySpec& in = boundaries_[0];
+      if (in.type == BoundaryType::inlet && in.U0 != 0.0 && in.frequency > 0.0) {
+        const bool at_rest = u0 == 0.0 && in.u == 0.0 && std::abs(rho0 - eos.rho0) <= 1e-12 * eos.rho0;
+        if (!at_rest) {
+          out.reference_name = "none (inlet into fluid not at rest at rho0)";
+          return;
+        }
+        const SimpleWaveInlet wave(eos, in.U0, in.frequency);
+        const Real x_in = bounds_.lower[0];
+        out.reference = [=](const Real* x, Real t, Real& rho, Real* v) {
+          const RiemannState s = wave.sample(x[0] - x_in, t);
+          rho = s.rho;
+          put(v, s.u);
+        };
+        out.reference_name = "simple-wave-inlet";
+      } else {
+        out.reference = [=](const Real* x, Real, Real& rho, Real* v) { constant(x, rho, v); };
+        out.reference_name = "uniform";
+      }
+    } else if (p.type() == "acoustic-wave") {
+      const PeriodicSimpleWave wave(eos, p.real("amplitude"), p.real("wavelength"), p.real("rho"), p.real("u"),
+                                    bounds_.lower[0]);
+      out.context.initial = [=](const Real* x, Real& rho, Real* v) {
+        const RiemannState s = wave.sample(x[0], 0.0);
+        rho = s.rho;
+        put(v, s.u);
+      };
+      if (!x_periodic_) {
+        out.reference_name = "none (acoustic-wave needs periodic x boundaries)";
+        return;
+      }
+      out.reference = [=](const Real* x, Real t, Real& rho, Real* v) {
+        const RiemannState s = wave.sample(x[0], t);
+        rho = s.rho;
+        put(v, s.u);
+      };
+      out.reference_name = "periodic-simple-wave";
+    }
+  }
+
+  std::shared_ptr<Params::Impl> stage_domains(const Context& base) {
+    const toml::node* n = doc_.get("domains");
+    auto out = detail::Validator::placeholder("domains", pos_at(n, root_pos_), {});
+    const std::string hint = fmt::format("add a table [domains.NAME] with solver = \"...\"{}",
+                                         detail::suggest("", registry_.names(Category::solver)));
+    if (!n) {
+      v_.error(root_pos_, "the scene has no domain; " + hint);
+      return out;
+    }
+    const toml::table* t = n->as_table();
+    if (!t) {
+      v_.error(out->pos, fmt::format("domains: expected a table of named domains, got {}", describe_node(*n)));
+      return out;
+    }
+    if (t->empty()) {
+      v_.error(out->pos, "the scene has no domain; " + hint);
+      return out;
+    }
+
+    // Scene order (the order of the file), so that outputs list domains as written;
+    // domains created by overrides come last.
+    std::vector<std::pair<std::string, const toml::node*>> domains;
+    for (auto&& [key, value] : *t) domains.emplace_back(std::string(key.str()), &value);
+    const auto order = [this](const toml::node* x) {
+      const SourcePos p = pos_of(*x, {});
+      return std::pair{p.line > 0 && p.file == file_ ? 0 : 1, std::pair{p.line, p.column}};
+    };
+    std::stable_sort(domains.begin(), domains.end(),
+                     [&](const auto& a, const auto& b) { return order(a.second) < order(b.second); });
+
+    for (const auto& [name, node] : domains) {
+      const std::string path = "domains." + name;
+      const SourcePos pos = pos_of(*node, out->pos);
+      if (!bare_key(name))
+        v_.error(pos, fmt::format("domain name '{}' may only contain letters, digits, '_' and '-'", name));
+      Context ctx = base;
+      ctx.domain_name = name;
+      v_.set_context(core_ok_ ? &ctx : nullptr);
+      auto impl = v_.component(node, Category::solver, "", path, pos, "solver");
+      v_.set_context(nullptr);
+      out->key_pos.emplace(name, pos);
+      out->values.insert_or_assign(name, impl->values);
+      out->keys.push_back(name);
+      out->subs.emplace(name, std::move(impl));
+    }
+    domain_count_ = domains.size();
+    return out;
+  }
+
+  std::shared_ptr<Params::Impl> stage_coupling(const Context& ctx) {
+    v_.set_context(core_ok_ ? &ctx : nullptr);
+    auto impl = core_table("coupling", detail::coupling_schema());
+    v_.set_context(nullptr);
+    return impl;
+  }
+
+  const toml::table& doc_;
+  std::string file_;
+  SourcePos root_pos_;
+  detail::Validator v_;
+  Registry& registry_;
+
+  int dim_ = 1;
+  bool dim_ok_ = true;
+  bool eos_ok_ = false, geometry_ok_ = false, x_periodic_ = false, core_ok_ = false;
+  Params initial_;
+  Tait eos_;
+  std::array<Real, 3> gravity_{0, 0, 0};
+  Box bounds_{{0, 0, 0}, {1, 1, 1}};
+  std::array<BoundarySpec, 6> boundaries_{};
+  std::size_t domain_count_ = 0;
+};
+
+[[noreturn]] void throw_sorted(std::vector<Diagnostic> diags, const std::string& file,
+                               const std::vector<Override>& overrides) {
+  // The scene file in file order, then the overrides in the order given, then the rest.
+  const auto rank = [&](const Diagnostic& d) -> std::pair<std::size_t, std::pair<int, int>> {
+    if (d.pos.file == file) return {0, {d.pos.line, d.pos.column}};
+    for (std::size_t i = 0; i < overrides.size(); ++i)
+      if (d.pos.file == override_file(overrides[i])) return {1 + i, {0, 0}};
+    return {1 + overrides.size(), {0, 0}};
+  };
+  std::stable_sort(diags.begin(), diags.end(), [&](const Diagnostic& a, const Diagnostic& b) { return rank(a) < rank(b); });
+  throw SceneError(std::move(diags));
+}
+
+}  // namespace
+
+// ---- Scene ------------------------------------------------------------------------------------
+
+Scene Scene::load(const std::filesystem::path& file, const std::vector<Override>& overrides, Registry& registry) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw SceneError(std::vector<Diagnostic>{Diagnostic{SourcePos{file.string(), 0, 0}, "cannot read the scene file"}});
+  std::ostringstream text;
+  text << in.rdbuf();
+  return parse(text.str(), file.string(), overrides, registry);
+}
+
+Scene Scene::parse(std::string_view text, std::string_view name, const std::vector<Override>& overrides,
+                   Registry& registry) {
+  const std::string file(name);
+  toml::table doc;
+  try {
+    doc = toml::parse(text, std::string_view(file));
+  } catch (const toml::parse_error& e) {
+    throw SceneError(std::vector<Diagnostic>{
+        Diagnostic{detail::pos_of_error(e, file), fmt::format("TOML syntax error: {}", e.description())}});
+  }
+
+  std::vector<Diagnostic> diags;
+  for (const Override& o : overrides) apply_override(doc, o, diags);
+
+  Scene scene;
+  scene.file_ = file;
+  if (overrides.empty()) {
+    scene.text_ = std::string(text);
+  } else {
+    std::ostringstream os;
+    os << "# " << file << " with";
+    for (const Override& o : overrides) {
+      std::string value = o.value;
+      std::replace_if(value.begin(), value.end(), [](char c) { return c == '\n' || c == '\r'; }, ' ');
+      os << " --set " << o.key << '=' << value;
+    }
+    os << "\n" << doc << "\n";
+    scene.text_ = os.str();
+  }
+
+  Built built = SceneBuilder(doc, file, registry, diags).build();
+  if (!diags.empty()) throw_sorted(std::move(diags), file, overrides);
+  scene.root_ = std::move(built.root);
+  scene.context_ = std::move(built.context);
+  scene.reference_ = std::move(built.reference);
+  scene.reference_name_ = built.reference_name.empty() ? "none" : std::move(built.reference_name);
+  return scene;
+}
+
+std::vector<std::string> Scene::domain_names() const { return root_.sub("domains").keys(); }
+
+Params Scene::domain(std::string_view name) const { return root_.sub("domains").sub(name); }
+
+bool Scene::has_coupling() const { return domain_names().size() > 1; }
+
+}  // namespace pelton

@@ -1,0 +1,107 @@
+#include "scene_schema.hpp"
+
+#include <string>
+#include <vector>
+
+namespace pelton::detail {
+
+namespace {
+ParamSpec& per_dimension(ParamSpec& s, int dim) {
+  if (dim > 0) return s.length(static_cast<std::size_t>(dim), static_cast<std::size_t>(dim));
+  return s.length(1, 3);
+}
+std::vector<Real> filled(int dim, Real v) { return std::vector<Real>(static_cast<std::size_t>(dim > 0 ? dim : 1), v); }
+}  // namespace
+
+Schema run_schema() {
+  Schema s;
+  s.real("end_time", "simulated end time (s)").require().positive();
+  auto& cfl = s.real("cfl", "Courant number of the adaptive time step").def(0.4).range(0.0, 2.0);
+  cfl.min_exclusive = true;
+  s.choice("integrator", {"euler", "ssp-rk2", "ssp-rk3"}, "time integration, shared by every domain")
+      .def(std::string("ssp-rk2"));
+  s.integer("dimension", "space dimension").def(std::int64_t{1}).range(1, 3);
+  s.integer("max_steps", "safety stop (a run that needs more fails with exit 3)")
+      .def(std::int64_t{100000000})
+      .at_least(1);
+  s.real("output_every", "simulated-time interval of profile_NNNN.csv snapshots (0: final only)")
+      .def(0.0)
+      .at_least(0.0);
+  return s;
+}
+
+Schema fluid_schema(int dim) {
+  Schema s;
+  s.real("rho0", "Tait reference density (kg/m^3)").def(1000.0).positive();
+  s.real("c0", "sound speed at rho0 (m/s)").def(1450.0).positive();
+  auto& gamma = s.real("gamma", "Tait exponent; B = rho0 c0^2 / gamma").def(7.0).range(1.0, 20.0);
+  gamma.min_exclusive = true;
+  per_dimension(s.reals("gravity", "body acceleration (m/s^2), one entry per dimension").def(filled(dim, 0.0)), dim);
+  return s;
+}
+
+Schema geometry_schema(int dim) {
+  Schema s;
+  per_dimension(s.reals("lower", "lower corner of the global domain").def(filled(dim, 0.0)), dim);
+  per_dimension(s.reals("upper", "upper corner of the global domain; each entry > lower").def(filled(dim, 1.0)), dim);
+  return s;
+}
+
+Schema boundary_schema() {
+  std::vector<std::pair<std::string, Schema>> types;
+  types.emplace_back("wall", Schema{});
+  types.emplace_back("periodic", Schema{});
+  types.emplace_back("transmissive", Schema{});
+  Schema inlet;
+  inlet.real("u", "mean imposed velocity along +axis (m/s)").def(0.0);
+  inlet.real("U0", "amplitude of the sinusoidal part (m/s)").def(0.0);
+  inlet.real("frequency", "frequency of the sinusoidal part (Hz)").def(0.0).at_least(0.0);
+  types.emplace_back("inlet", std::move(inlet));
+  Schema outlet;
+  outlet.real("p", "imposed static pressure (gauge, Pa; > -B)").def(0.0);
+  types.emplace_back("outlet", std::move(outlet));
+
+  Schema s;
+  for (std::string_view face : face_names)
+    s.variant(std::string(face), types, "wall", "boundary condition of face " + std::string(face));
+  return s;
+}
+
+Schema initial_schema(Real rho0, Real length) {
+  Schema state;
+  state.real("rho", "density (kg/m^3)").require().positive();
+  state.real("u", "velocity along x (m/s)").def(0.0);
+
+  Schema riemann;
+  riemann.real("x0", "position of the initial discontinuity (inside the domain)").require();
+  riemann.table("left", state, "state for x < x0");
+  riemann.table("right", state, "state for x >= x0");
+
+  Schema uniform;
+  uniform.real("rho", "density (kg/m^3)").def(rho0).positive();
+  uniform.real("u", "velocity along x (m/s)").def(0.0);
+
+  Schema wave;
+  wave.real("amplitude", "velocity amplitude (m/s)").def(1.0);
+  wave.real("wavelength", "wavelength (m); default: the domain length").def(length).positive();
+  wave.real("rho", "base density (kg/m^3)").def(rho0).positive();
+  wave.real("u", "base velocity along x (m/s)").def(0.0);
+
+  std::vector<std::pair<std::string, Schema>> types;
+  types.emplace_back("riemann", std::move(riemann));
+  types.emplace_back("uniform", std::move(uniform));
+  types.emplace_back("acoustic-wave", std::move(wave));
+  Schema s;
+  s.variant("initial", std::move(types), "", "initial condition").require();
+  return s;
+}
+
+Schema coupling_schema() {
+  Schema s;
+  s.component("interpolator", Category::interpolator, "mls", "particles -> FV ghost values");
+  s.choice("time_stepping", {"global", "subcycle"}, "one global dt, or FV sub-cycles within each SPH step")
+      .def(std::string("subcycle"));
+  return s;
+}
+
+}  // namespace pelton::detail

@@ -1,0 +1,209 @@
+// Schema, ParamSpec::describe, Params accessors, defaults and positions.
+#include <gtest/gtest.h>
+
+#include "config_support.hpp"
+#include "pelton/params.hpp"
+
+namespace {
+
+pelton::Schema every_type() {
+  pelton::Schema s;
+  s.real("dt", "time step").def(0.5).positive();
+  s.integer("n", "count").def(std::int64_t{3}).range(1, 10);
+  s.boolean("flag", "a switch").def(true);
+  s.string("label", "free text");
+  s.choice("mode", {"fast", "exact"}, "how").def(std::string("fast"));
+  s.reals("x", "point").length(2, 2).def(std::vector<double>{0.0, 1.0});
+  pelton::Schema state;
+  state.real("rho", "density").require().positive();
+  state.real("u", "velocity").def(0.0);
+  s.table("left", state, "left state");
+  std::vector<std::pair<std::string, pelton::Schema>> alts;
+  alts.emplace_back("plain", pelton::Schema{});
+  pelton::Schema fancy;
+  fancy.integer("level", "fanciness").def(std::int64_t{1});
+  alts.emplace_back("fancy", fancy);
+  s.variant("style", alts, "plain", "presentation");
+  return s;
+}
+
+std::vector<std::string> from_toml_errors(std::string_view text, const pelton::Schema& schema,
+                                          pelton::Registry* reg = nullptr) {
+  try {
+    (void)pelton::Params::from_toml(text, schema, "p.toml", reg);
+  } catch (const pelton::SceneError& e) {
+    std::vector<std::string> out;
+    for (const auto& d : e.diagnostics()) out.push_back(d.str());
+    return out;
+  }
+  ADD_FAILURE() << "accepted: " << text;
+  return {};
+}
+
+}  // namespace
+
+TEST(Names, CategoriesRoundTrip) {
+  for (pelton::Category c : pelton::all_categories) EXPECT_EQ(pelton::category_from_string(pelton::to_string(c)), c);
+  EXPECT_FALSE(pelton::category_from_string("riemanns"));
+  EXPECT_STREQ(pelton::to_string(pelton::ParamType::real_array), "real array");
+}
+
+TEST(Diagnostics, PositionsAndJoinedMessage) {
+  EXPECT_EQ((pelton::SourcePos{"a.toml", 3, 7}.str()), "a.toml:3:7");
+  EXPECT_EQ((pelton::SourcePos{"--set run.cfl", 0, 0}.str()), "--set run.cfl");
+  std::vector<pelton::Diagnostic> diags(2);
+  diags[0].pos = {"a.toml", 1, 2};
+  diags[0].message = "first";
+  diags[1].pos.file = "--set x";
+  diags[1].message = "second";
+  const pelton::SceneError e(diags);
+  EXPECT_STREQ(e.what(), "a.toml:1:2: error: first\n--set x: error: second");
+  EXPECT_EQ(e.diagnostics().size(), 2u);
+}
+
+TEST(Schema, DescribeGivesTypeDefaultRangeAndDoc) {
+  const auto s = every_type();
+  EXPECT_EQ(s.find("dt")->describe(), "real (default 0.5; valid > 0): time step");
+  EXPECT_EQ(s.find("n")->describe(), "integer (default 3; valid [1, 10]): count");
+  EXPECT_EQ(s.find("mode")->describe(), "choice (default 'fast'; one of fast, exact): how");
+  EXPECT_EQ(s.find("x")->describe(), "real array (default [0.0, 1.0]; 2 entries): point");
+  EXPECT_EQ(s.find("label")->describe(), "string: free text");
+  EXPECT_EQ(s.find("style")->describe(), "component (default 'plain'; type one of plain, fancy): presentation");
+  pelton::Schema c;
+  c.component("kernel", pelton::Category::kernel, "wendland-c2", "smoothing kernel");
+  c.real("t", "end").require().positive();
+  EXPECT_EQ(c.find("kernel")->describe(), "kernel component (default 'wendland-c2'): smoothing kernel");
+  EXPECT_EQ(c.find("t")->describe(), "real (required; valid > 0): end");
+  EXPECT_THROW(c.real("t", "again"), std::logic_error);  // a name declared twice
+  EXPECT_EQ(c.find("missing"), nullptr);
+}
+
+TEST(Params, FromTomlFillsDefaultsAndReadsEveryType) {
+  const auto p = pelton::Params::from_toml("n = 7\nlabel = 'hi'\nx = [2, 3.5]\nleft = { rho = 1000 }\n"
+                                           "style = { type = 'fancy' }\n",
+                                           every_type(), "p.toml");
+  EXPECT_DOUBLE_EQ(p.real("dt"), 0.5);
+  EXPECT_EQ(p.integer("n"), 7);
+  EXPECT_DOUBLE_EQ(p.real("n"), 7.0);  // real() accepts integers
+  EXPECT_TRUE(p.boolean("flag"));
+  EXPECT_EQ(p.string("label"), "hi");
+  EXPECT_EQ(p.string("mode"), "fast");
+  EXPECT_EQ(p.reals("x"), (std::vector<double>{2.0, 3.5}));
+  EXPECT_DOUBLE_EQ(p.sub("left").real("rho"), 1000.0);  // an integer given for a real
+  EXPECT_DOUBLE_EQ(p.sub("left").real("u"), 0.0);
+  EXPECT_EQ(p.sub("left").path(), "left");
+  EXPECT_EQ(p.sub("style").type(), "fancy");
+  EXPECT_EQ(p.sub("style").integer("level"), 1);
+  EXPECT_EQ(p.keys(), (std::vector<std::string>{"dt", "n", "flag", "label", "mode", "x", "left", "style"}));
+}
+
+TEST(Params, OptionalKeyWithoutDefaultIsAbsent) {
+  const auto p = pelton::Params::from_toml("left = { rho = 1.0 }", every_type(), "p.toml");
+  EXPECT_FALSE(p.has("label"));
+  EXPECT_TRUE(p.has("dt"));
+  EXPECT_THROW((void)p.string("label"), std::out_of_range);
+}
+
+TEST(Params, AccessorsRejectTheWrongTypeAndUnknownKeys) {
+  const auto p = pelton::Params::from_toml("left = { rho = 1.0 }", every_type(), "p.toml");
+  EXPECT_THROW((void)p.integer("dt"), std::logic_error);
+  EXPECT_THROW((void)p.string("n"), std::logic_error);
+  EXPECT_THROW((void)p.sub("dt"), std::logic_error);
+  EXPECT_THROW((void)p.real("nope"), std::out_of_range);
+  EXPECT_THROW((void)p.sub("nope"), std::out_of_range);
+  const pelton::Params empty;
+  EXPECT_FALSE(empty.has("x"));
+  EXPECT_TRUE(empty.keys().empty());
+}
+
+TEST(Params, PositionsPointAtValuesAndDefaultsAtTheirTable) {
+  const auto p = pelton::Params::from_toml("n = 4\n[left]\nrho =   2.0\n", every_type(), "p.toml");
+  EXPECT_EQ(p.pos("n").str(), "p.toml:1:5");
+  EXPECT_EQ(p.sub("left").pos("rho").str(), "p.toml:3:9");
+  EXPECT_EQ(p.sub("left").pos("u").str(), "p.toml:2:1");  // defaulted: the table's position
+  EXPECT_EQ(p.sub("left").pos().str(), "p.toml:2:1");
+  const auto d = p.sub("left").diag("rho", "too light");
+  EXPECT_EQ(d.str(), "p.toml:3:9: error: too light");
+  try {
+    p.fail("n", "n must be even");
+    FAIL() << "fail() returned";
+  } catch (const pelton::SceneError& e) {
+    EXPECT_STREQ(e.what(), "p.toml:1:5: error: n must be even");
+  }
+}
+
+TEST(Params, FromTomlReportsEveryProblem) {
+  EXPECT_EQ(from_toml_errors("dt = -1\nn = 2.5\nflag = 'yes'\nmode = 'exakt'\nx = [1, 'a', 3]\nextra = 1\n"
+                             "style = 'fancyy'\n",
+                             every_type()),
+            (std::vector<std::string>{
+                "p.toml:1:1: error: missing required key left.rho (real: density)",
+                "p.toml:1:6: error: dt = -1 is out of range; valid: > 0",
+                "p.toml:2:5: error: n: expected an integer, got float 2.5",
+                "p.toml:3:8: error: flag: expected a boolean, got string 'yes'",
+                "p.toml:4:8: error: invalid choice 'exakt' for mode; did you mean 'exact'? valid: fast, exact",
+                "p.toml:5:5: error: x has 3 entries; expected 2 entries",
+                "p.toml:5:9: error: x[1]: expected a real, got string 'a'",
+                "p.toml:6:1: error: unknown key extra; valid: dt, flag, label, left, mode, n, style, x",
+                "p.toml:7:9: error: unknown type 'fancyy' for style; did you mean 'fancy'? valid: plain, fancy",
+            }));
+}
+
+TEST(Params, SyntaxErrorIsPositioned) {
+  const auto e = from_toml_errors("a = 1\nb = [1,\n", every_type());
+  ASSERT_EQ(e.size(), 1u);
+  EXPECT_EQ(e[0].rfind("p.toml:2:", 0), 0u) << e[0];
+  EXPECT_NE(e[0].find("error: TOML syntax error: "), std::string::npos) << e[0];
+}
+
+TEST(Params, ComponentsNeedARegistry) {
+  pelton::Schema s;
+  s.component("riemann", pelton::Category::riemann, "test-riemann", "solver");
+  EXPECT_EQ(from_toml_errors("riemann = 'test-hll'", s),
+            std::vector<std::string>{"p.toml:1:11: error: riemann: riemann solver components need a plugin registry here"});
+  const auto p = pelton::Params::from_toml("riemann = { damping = 0.25 }", s, "p.toml", &config_test::fixture_registry());
+  EXPECT_EQ(p.sub("riemann").type(), "test-riemann");  // the default type
+  EXPECT_DOUBLE_EQ(p.sub("riemann").real("damping"), 0.25);
+}
+
+TEST(Params, DefaultsOfASchema) {
+  pelton::Schema s;
+  s.real("damping", "d").def(1);  // an integer default for a real parameter
+  s.choice("mode", {"a", "b"}, "m").def(std::string("b"));
+  const auto p = pelton::Params::defaults(s, "test-riemann");
+  EXPECT_EQ(p.type(), "test-riemann");
+  EXPECT_DOUBLE_EQ(p.real("damping"), 1.0);
+  EXPECT_EQ(p.string("mode"), "b");
+  s.real("x0", "position").require();
+  EXPECT_THROW((void)pelton::Params::defaults(s, "t"), pelton::SceneError);
+}
+
+TEST(Params, DefaultsOfARegisteredComponentCreateIt) {
+  auto& reg = config_test::fixture_registry();
+  const auto& info = reg.info(pelton::Category::riemann, "test-riemann");
+  const pelton::Context ctx;
+  auto solver = reg.create<pelton::RiemannSolver>(pelton::Params::defaults(info.schema, "test-riemann"), ctx);
+  ASSERT_TRUE(solver);
+  // Equal states: the flux is the physical flux whatever the dissipation.
+  double rho = 1000.0, u = 2.0, s = 0.0, m = 0, mom = 0;
+  const pelton::RiemannBatch b{1, &rho, &u, &rho, &u, &s, &m, &mom};
+  ASSERT_TRUE(solver->solve(b).ok());
+  EXPECT_DOUBLE_EQ(m, 2000.0);
+  EXPECT_NEAR(mom, 4000.0, 1e-9);
+}
+
+TEST(Params, OptionalComponentWithoutDefaultMayBeOmitted) {
+  pelton::Schema s;
+  s.component("limiter_kernel", pelton::Category::kernel, "", "optional kernel");
+  pelton::Schema inner;
+  inner.real("a", "a").def(1.0);
+  s.table("needed", inner, "a table that must be written").require();
+  auto& reg = config_test::fixture_registry();
+  const auto p = pelton::Params::from_toml("needed = {}", s, "p.toml", &reg);
+  EXPECT_FALSE(p.has("limiter_kernel"));
+  EXPECT_DOUBLE_EQ(p.sub("needed").real("a"), 1.0);
+  const auto given = pelton::Params::from_toml("needed = {}\nlimiter_kernel = 'test-kernel'", s, "p.toml", &reg);
+  EXPECT_EQ(given.sub("limiter_kernel").type(), "test-kernel");
+  EXPECT_EQ(from_toml_errors("", s, &reg),
+            std::vector<std::string>{"p.toml:1:1: error: missing required key needed (table: a table that must be written)"});
+}
