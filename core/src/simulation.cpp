@@ -145,6 +145,19 @@ RunResult Simulation::run(const RunOptions& opt) {
   for (const auto& [n, d] : domains_)
     if (auto f = d->check()) r.failure = StepFailure{n, *f};
 
+  // State vectors at the start of the current step: a failing step is rolled back to
+  // them, so that final.csv holds the last good state and nothing already computed is lost.
+  std::vector<std::vector<Real>> last_good(ptrs.size());
+  Real t_good = 0;
+  auto save_good = [&] {
+    for (std::size_t k = 0; k < ptrs.size(); ++k) {
+      const auto u = ptrs[k]->state();
+      last_good[k].assign(u.begin(), u.end());
+    }
+    t_good = t;
+  };
+  save_good();
+
   while (!r.failure && t < end_time - t_tol) {
     if (r.steps >= max_steps) {
       r.failure = StepFailure{"", Failure{fmt::format("run.max_steps = {} reached before end_time", max_steps)}};
@@ -174,6 +187,7 @@ RunResult Simulation::run(const RunOptions& opt) {
       if (auto bad = ptrs[k]->check()) r.failure = StepFailure{names[k], *bad};
     }
     if (r.failure) break;
+    save_good();
     if (t >= next_output - t_tol) {
       write_profile(fmt::format("profile_{:04d}.csv", snapshot++));
       next_output += output_every;
@@ -188,8 +202,31 @@ RunResult Simulation::run(const RunOptions& opt) {
   }
   r.wall_time_s = seconds_since(start);
   r.end_time = t;
+  r.failure_time = t;
   r.exit_code = r.failure ? 3 : 0;
   if (r.failure) log().error("numerical failure: {}", describe_failure(*r.failure, r.steps, t));
+
+  bool rolled_back = false;
+  if (r.failure) {
+    // Keep the failed state for diagnosis, then roll back to the last good one.
+    if (opt.write_files) {
+      try {
+        write_file_atomic(opt.output_dir / "failed_state.csv", samples_csv(samples(), ctx_.eos));
+      } catch (const std::exception& e) {
+        log().warn("could not write failed_state.csv: {}", e.what());
+      }
+    }
+    for (std::size_t k = 0; k < ptrs.size(); ++k) {
+      auto u = ptrs[k]->state();
+      if (u.size() == last_good[k].size()) {
+        std::copy(last_good[k].begin(), last_good[k].end(), u.begin());
+        ptrs[k]->state_changed(t_good);
+        rolled_back = true;
+      }
+    }
+    if (rolled_back) t = t_good;
+    r.end_time = t;
+  }
 
   const Totals t1 = totals();
   r.mass_drift = t0.mass != 0 ? (t1.mass - t0.mass) / t0.mass : t1.mass;
@@ -254,7 +291,13 @@ RunResult Simulation::run(const RunOptions& opt) {
                        {"seconds", c.seconds},
                        {"fraction_of_run", r.wall_time_s > 0 ? c.seconds / r.wall_time_s : 0.0}};
     }
-    if (r.failure) j["failure"] = failure_json(*r.failure, r.steps, t);
+    if (r.failure) {
+      j["failure"] = failure_json(*r.failure, r.steps, r.failure_time);
+      j["failure"]["message"] = describe_failure(*r.failure, r.steps, r.failure_time);
+      j["failure"]["last_good_time"] = t;
+      j["failure"]["final_csv_is_last_good_state"] = rolled_back;
+      j["failure"]["failed_state_csv"] = "failed_state.csv";
+    }
     write_file_atomic(opt.output_dir / "summary.json", j.dump(2) + "\n");
   }
   return r;

@@ -28,7 +28,8 @@ struct ErrorNorms {
 struct RunResult {
   int exit_code = 0;  ///< 0 ok, 3 numerical failure
   std::size_t steps = 0;
-  Real end_time = 0;
+  Real end_time = 0;       ///< time of the state in final.csv (the last good one on failure)
+  Real failure_time = 0;   ///< time at which the failing step started
   double wall_time_s = 0;
   std::optional<StepFailure> failure;
   std::optional<ErrorNorms> err_rho, err_u, err_p;
