@@ -53,3 +53,6 @@ if(PELTON_BUILD_BENCHMARKS)
 endif()
 
 include(PeltonPackage)
+
+# Scenes, studies and plotting scripts, so an installed pelton can run the seed cases.
+install(DIRECTORY share/scenes share/studies share/plot DESTINATION ${CMAKE_INSTALL_DATADIR}/pelton)

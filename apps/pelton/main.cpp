@@ -16,6 +16,7 @@
 #include "pelton/scene.hpp"
 #include "pelton/simulation.hpp"
 #include "pelton/version.hpp"
+#include "study_command.hpp"
 
 namespace fs = std::filesystem;
 using namespace pelton;
@@ -243,6 +244,9 @@ int main(int argc, char** argv) {
   auto* selftest = app.add_subcommand("selftest", "Run the interface contract tests against every discovered component");
   selftest->add_option("names", only, "only these components (name or category/name)");
 
+  std::function<int()> study_action;
+  add_study_command(app, study_action);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -254,6 +258,7 @@ int main(int argc, char** argv) {
     return kBadInput;
   }
   try {
+    if (study_action) return study_action();
     if (*run) return cmd_run(scene_file, sets, output, !no_progress);
     if (*check) return cmd_check(scene_file, sets);
     if (*reference) return cmd_reference(scene_file, sets, ref_points, output);

@@ -46,7 +46,7 @@ fs::path temp_dir(const std::string& tag) {
 TEST(Cli, HelpAndVersionExitZero) {
   const auto h = pelton("--help");
   EXPECT_EQ(h.code, 0);
-  for (const char* sub : {"run", "check", "plugins", "selftest"}) EXPECT_NE(h.out.find(sub), std::string::npos) << sub;
+  for (const char* sub : {"run", "check", "plugins", "selftest", "study", "reference"}) EXPECT_NE(h.out.find(sub), std::string::npos) << sub;
   const auto v = pelton("--version");
   EXPECT_EQ(v.code, 0);
   EXPECT_NE(v.out.find("pelton 0."), std::string::npos) << v.out;

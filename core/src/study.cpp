@@ -1,0 +1,859 @@
+// Parameter studies: study files, the sweep, study.csv, the work-precision plot and the
+// report (see study.hpp and docs/studies.md).
+#include "pelton/study.hpp"
+
+#include <fmt/format.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <array>
+#include <cerrno>
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <ctime>
+#include <fstream>
+#include <iostream>
+#include <limits>
+#include <map>
+#include <set>
+#include <sstream>
+#include <type_traits>
+
+#include "params_impl.hpp"
+#include "params_validator.hpp"
+#include "pelton/log.hpp"
+#include "pelton/output.hpp"
+#include "pelton/registry.hpp"
+#include "pelton/simulation.hpp"
+#include "pelton/version.hpp"
+
+extern char** environ;
+
+namespace pelton {
+
+namespace fs = std::filesystem;
+using detail::describe_node;
+using detail::pos_of;
+
+namespace {
+
+// ---- study file schema --------------------------------------------------------------------
+//
+// The keys the core Schema can express (strings, integers, plain tables) are validated by
+// the scene validator itself; `set` (an array of strings) and the sweep's `key` and
+// `values` (a string or array of strings; values of any TOML type) cannot be, so they are
+// taken out of the tree before validation and checked here. They are still declared, so
+// that "unknown key ... valid:" lists them.
+
+const Schema& study_table_schema() {
+  static const Schema s = [] {
+    Schema t;
+    t.string("title", "title of the report and the plot (default: the study file's name)").def(std::string());
+    t.integer("repeat", "runs of each point; the median wall time is reported").def(std::int64_t{1}).at_least(1);
+    return t;
+  }();
+  return s;
+}
+
+const Schema& root_schema() {
+  static const Schema s = [] {
+    Schema t;
+    t.table("study", study_table_schema(), "title and repetition");
+    t.string("series", "[[series]] tables: one line of the plot each");  // checked by hand
+    return t;
+  }();
+  return s;
+}
+
+const Schema& sweep_schema() {
+  static const Schema s = [] {
+    Schema t;
+    t.string("key", "dotted scene key, or an array of keys varied in step");  // checked by hand
+    t.string("values", "array of values (of arrays of values, one per key)");  // checked by hand
+    return t;
+  }();
+  return s;
+}
+
+const Schema& series_schema() {
+  static const Schema s = [] {
+    Schema t;
+    t.string("label", "legend label of the series").require();
+    t.string("scene", "scene file, relative to the study file").require();
+    t.string("set", "array of KEY=VALUE overrides for every run of the series");  // checked by hand
+    t.table("sweep", sweep_schema(), "{ key = \"dotted.key\", values = [...] }");
+    return t;
+  }();
+  return s;
+}
+
+/// Takes `key` out of `t`, keeping its source position (toml++ copies drop positions,
+/// moves keep them).
+std::unique_ptr<toml::node> take(toml::table& t, std::string_view key) {
+  toml::node* n = t.get(key);
+  if (!n) return nullptr;
+  std::unique_ptr<toml::node> out;
+  n->visit([&](auto& v) { out = std::make_unique<std::remove_cvref_t<decltype(v)>>(std::move(v)); });
+  t.erase(key);
+  return out;
+}
+
+std::string toml_quoted(std::string_view s) {
+  std::string out = "\"";
+  for (char c : s) {
+    const auto u = static_cast<unsigned char>(c);
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += c;
+    } else if (u < 0x20 || u == 0x7f) {
+      out += fmt::format("\\u{:04X}", static_cast<unsigned>(u));
+    } else {
+      out += c;
+    }
+  }
+  return out + "\"";
+}
+
+bool bare_key(std::string_view s) {
+  return !s.empty() && std::all_of(s.begin(), s.end(), [](char c) {
+    return std::isalnum(static_cast<unsigned char>(c)) != 0 || c == '_' || c == '-';
+  });
+}
+
+/// A value as TOML text, for `--set KEY=VALUE`: the scene parses it back to the same value.
+std::string toml_text(const toml::node& n) {
+  if (auto s = n.as_string()) return toml_quoted(s->get());
+  if (auto i = n.as_integer()) return fmt::format("{}", i->get());
+  if (auto f = n.as_floating_point()) return detail::format_real(f->get());
+  if (auto b = n.as_boolean()) return b->get() ? "true" : "false";
+  if (auto a = n.as_array()) {
+    std::vector<std::string> parts;
+    for (const auto& e : *a) parts.push_back(toml_text(e));
+    return "[" + detail::join(parts) + "]";
+  }
+  if (auto t = n.as_table()) {
+    std::vector<std::string> parts;
+    for (auto&& [k, v] : *t) parts.push_back(fmt::format("{} = {}", bare_key(k.str()) ? std::string(k.str()) : toml_quoted(k.str()), toml_text(v)));
+    return parts.empty() ? "{}" : "{ " + detail::join(parts) + " }";
+  }
+  return detail::format_node(n);
+}
+
+/// A value as a person reads it: strings without quotes.
+std::string display_text(const toml::node& n) {
+  if (auto s = n.as_string()) return s->get();
+  return toml_text(n);
+}
+
+/// Letters, digits and . _ + - only, so that a label can name a folder.
+std::string folder_name(std::string_view s) {
+  std::string out;
+  for (char c : s) {
+    const bool ok = std::isalnum(static_cast<unsigned char>(c)) != 0 || c == '.' || c == '_' || c == '+' || c == '-';
+    if (ok) out += c;
+    else if (!out.empty() && out.back() != '_') out += '_';
+  }
+  while (!out.empty() && out.back() == '_') out.pop_back();
+  return out.empty() ? std::string("run") : out;
+}
+
+/// Checks a scene key by parsing `KEY=0` as an override would be.
+bool check_key(std::string_view key, const SourcePos& pos, const std::string& what, detail::Validator& v) {
+  try {
+    (void)parse_override(fmt::format("{}=0", key));
+    return true;
+  } catch (const SceneError& e) {
+    for (const auto& d : e.diagnostics()) v.error(pos, fmt::format("{}: {}", what, d.message));
+    return false;
+  }
+}
+
+class StudyParser {
+ public:
+  StudyParser(std::string file, fs::path base_dir, std::vector<Diagnostic>& diags)
+      : file_(std::move(file)), base_dir_(std::move(base_dir)), v_(nullptr, nullptr, diags) {}
+
+  Study parse(toml::table& doc) {
+    Study study;
+    study.file = file_;
+    const SourcePos root_pos{file_, 1, 1};
+    std::unique_ptr<toml::node> series = take(doc, "series");
+    const Params root(v_.table(&doc, root_schema(), {}, root_pos));
+    const Params st = root.sub("study");
+    study.title = st.string("title");
+    if (study.title.empty()) study.title = fs::path(file_).stem().string();
+    study.repeat = static_cast<int>(st.integer("repeat"));
+
+    toml::array* arr = series ? series->as_array() : nullptr;
+    if (!series) {
+      v_.error(root_pos, "the study has no series; add a [[series]] table with label, scene and (optionally) sweep");
+    } else if (!arr) {
+      v_.error(pos_of(*series, root_pos), fmt::format("series: expected an array of tables ([[series]]), got {}", describe_node(*series)));
+    } else if (arr->empty()) {
+      v_.error(pos_of(*series, root_pos), "series is empty; add a [[series]] table with label, scene and (optionally) sweep");
+    } else {
+      for (std::size_t k = 0; k < arr->size(); ++k) {
+        toml::node& n = *arr->get(k);
+        const std::string path = fmt::format("series[{}]", k + 1);
+        if (auto* t = n.as_table()) {
+          if (auto s = one_series(*t, path)) study.series.push_back(std::move(*s));
+        } else {
+          v_.error(pos_of(n, pos_of(*series, root_pos)), fmt::format("{}: expected a table, got {}", path, describe_node(n)));
+        }
+      }
+    }
+    return study;
+  }
+
+ private:
+  std::optional<StudySeries> one_series(toml::table& t, const std::string& path) {
+    const std::size_t before = v_.error_count();
+    const SourcePos tpos = pos_of(t, {file_, 0, 0});
+    std::unique_ptr<toml::node> set = take(t, "set");
+    toml::table* sweep_table = t.get_as<toml::table>("sweep");
+    std::unique_ptr<toml::node> key, values;
+    if (sweep_table) {
+      key = take(*sweep_table, "key");
+      values = take(*sweep_table, "values");
+    }
+    const Params p(v_.table(&t, series_schema(), path, tpos));
+
+    StudySeries s;
+    s.pos = tpos;
+    s.label = p.string("label");
+    s.scene_text = p.string("scene");
+    if (p.has("label") && !p.impl().invalid.count("label")) {
+      if (s.label.empty()) {
+        v_.error(p.pos("label"), fmt::format("{}.label is empty", path));
+      } else if (auto it = labels_.find(s.label); it != labels_.end()) {
+        v_.error(p.pos("label"), fmt::format("{}.label '{}' is already used by the series at {}", path, s.label, it->second.str()));
+      } else {
+        labels_.emplace(s.label, p.pos("label"));
+      }
+    }
+    if (p.has("scene") && !p.impl().invalid.count("scene")) {
+      const fs::path given(s.scene_text);
+      s.scene = given.is_absolute() ? given : (base_dir_ / given).lexically_normal();
+      std::error_code ec;
+      if (s.scene_text.empty()) v_.error(p.pos("scene"), fmt::format("{}.scene is empty", path));
+      else if (!fs::is_regular_file(s.scene, ec))
+        v_.error(p.pos("scene"), fmt::format("{}.scene: no such file '{}' (paths are relative to the study file)", path, s.scene.string()));
+    }
+
+    if (set) {
+      const SourcePos spos = pos_of(*set, tpos);
+      if (auto* a = set->as_array()) {
+        for (std::size_t k = 0; k < a->size(); ++k) {
+          const toml::node& e = *a->get(k);
+          const SourcePos epos = pos_of(e, spos);
+          const std::string entry = fmt::format("{}.set[{}]", path, k + 1);
+          const auto* str = e.as_string();
+          if (!str) {
+            v_.error(epos, fmt::format("{}: expected a string KEY=VALUE, got {}", entry, describe_node(e)));
+            continue;
+          }
+          try {
+            const Override o = parse_override(str->get());
+            s.set.push_back({o.key, o.value, epos});
+          } catch (const SceneError& err) {
+            for (const auto& d : err.diagnostics()) v_.error(epos, fmt::format("{}: {}", entry, d.message));
+          }
+        }
+      } else {
+        v_.error(spos, fmt::format("{}.set: expected an array of strings KEY=VALUE, got {}", path, describe_node(*set)));
+      }
+    }
+    if (sweep_table) sweep(key.get(), values.get(), path + ".sweep", p.sub("sweep").pos(), s);
+
+    if (v_.error_count() != before) return std::nullopt;
+    return s;
+  }
+
+  void sweep(const toml::node* key, const toml::node* values, const std::string& path, const SourcePos& pos,
+             StudySeries& s) {
+    if (!key) v_.error(pos, fmt::format("missing required key {}.key (a dotted scene key, or an array of them)", path));
+    if (!values) v_.error(pos, fmt::format("missing required key {}.values (an array of values)", path));
+    if (!key || !values) return;
+
+    const SourcePos kpos = pos_of(*key, pos);
+    bool keys_ok = true;
+    bool several = false;
+    if (auto* str = key->as_string()) {
+      keys_ok = check_key(str->get(), kpos, path + ".key", v_);
+      s.sweep_keys.push_back(str->get());
+    } else if (auto* a = key->as_array(); a && !a->empty()) {
+      several = true;
+      for (std::size_t k = 0; k < a->size(); ++k) {
+        const toml::node& e = *a->get(k);
+        const std::string entry = fmt::format("{}.key[{}]", path, k + 1);
+        if (auto* ks = e.as_string()) {
+          keys_ok = check_key(ks->get(), pos_of(e, kpos), entry, v_) && keys_ok;
+          s.sweep_keys.push_back(ks->get());
+        } else {
+          v_.error(pos_of(e, kpos), fmt::format("{}: expected a string (a dotted scene key), got {}", entry, describe_node(e)));
+          keys_ok = false;
+        }
+      }
+    } else {
+      v_.error(kpos, fmt::format("{}.key: expected a string (a dotted scene key) or a non-empty array of them, got {}", path,
+                                 describe_node(*key)));
+      keys_ok = false;
+    }
+
+    const SourcePos vpos = pos_of(*values, pos);
+    const auto* va = values->as_array();
+    if (!va || va->empty()) {
+      v_.error(vpos, fmt::format("{}.values: expected a non-empty array of values, got {}", path, describe_node(*values)));
+      return;
+    }
+    if (!keys_ok) return;
+    const std::size_t nkeys = s.sweep_keys.size();
+    for (std::size_t k = 0; k < va->size(); ++k) {
+      const toml::node& e = *va->get(k);
+      const SourcePos epos = pos_of(e, vpos);
+      const std::string entry = fmt::format("{}.values[{}]", path, k + 1);
+      std::vector<const toml::node*> point;
+      if (!several) {
+        point.push_back(&e);
+      } else if (auto* tuple = e.as_array(); tuple && tuple->size() == nkeys) {
+        for (const auto& x : *tuple) point.push_back(&x);
+      } else {
+        v_.error(epos, fmt::format("{}: expected an array of {} values (one per key), got {}", entry, nkeys, describe_node(e)));
+        continue;
+      }
+      SweepPoint sp;
+      std::vector<std::string> shown;
+      for (const toml::node* x : point) {
+        sp.values.push_back(toml_text(*x));
+        shown.push_back(display_text(*x));
+      }
+      sp.shown = detail::join(shown, "/");
+      sp.pos = epos;
+      s.sweep.push_back(std::move(sp));
+    }
+  }
+
+  std::string file_;
+  fs::path base_dir_;
+  detail::Validator v_;
+  std::map<std::string, SourcePos> labels_;
+};
+
+}  // namespace
+
+// ---- study files ------------------------------------------------------------------------------
+
+Study parse_study(std::string_view text, std::string_view name, const fs::path& base_dir) {
+  const std::string file(name);
+  toml::table doc;
+  try {
+    doc = toml::parse(text, std::string_view(file));
+  } catch (const toml::parse_error& e) {
+    throw SceneError(std::vector<Diagnostic>{
+        Diagnostic{detail::pos_of_error(e, file), fmt::format("TOML syntax error: {}", e.description())}});
+  }
+  std::vector<Diagnostic> diags;
+  Study study = StudyParser(file, base_dir, diags).parse(doc);
+  if (!diags.empty()) {
+    detail::sort_diagnostics(diags, file);
+    throw SceneError(std::move(diags));
+  }
+  return study;
+}
+
+Study load_study(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw SceneError(std::vector<Diagnostic>{Diagnostic{SourcePos{file.string(), 0, 0}, "cannot read the study file"}});
+  std::ostringstream text;
+  text << in.rdbuf();
+  Study s = parse_study(text.str(), file.string(), file.parent_path());
+  s.file = file;
+  return s;
+}
+
+std::vector<StudyRun> Study::runs() const {
+  std::vector<StudyRun> out;
+  std::set<std::string> names;
+  const auto unique = [&](std::string n) {
+    std::string candidate = n;
+    for (int k = 2; names.count(candidate); ++k) candidate = fmt::format("{}_{}", n, k);
+    names.insert(candidate);
+    return candidate;
+  };
+  for (const auto& s : series) {
+    StudyRun base;
+    base.label = s.label;
+    base.scene = s.scene;
+    base.scene_text = s.scene_text;
+    base.overrides = s.set;
+    if (s.sweep.empty()) {
+      base.name = unique(folder_name(s.label));
+      out.push_back(std::move(base));
+      continue;
+    }
+    for (const auto& point : s.sweep) {
+      StudyRun r = base;
+      r.value = point.shown;
+      for (std::size_t k = 0; k < s.sweep_keys.size(); ++k) r.overrides.push_back({s.sweep_keys[k], point.values[k], point.pos});
+      r.name = unique(folder_name(s.label + "_" + point.shown));
+      out.push_back(std::move(r));
+    }
+  }
+  return out;
+}
+
+// ---- the sweep ----------------------------------------------------------------------------------
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+constexpr int kOk = 0, kInternal = 1, kBadInput = 2, kNumerical = 3;
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+struct Row {
+  const StudyRun* run = nullptr;
+  std::string method;
+  std::size_t points = 0;
+  int dim = 1;
+  std::optional<ErrorNorms> rho, u;
+  double wall = kNaN;  ///< median time-stepping wall time of the repeats
+  double wall_min = kNaN;
+  double elapsed = 0;  ///< everything the run took (building, repeats, files)
+  std::size_t steps = 0;
+  int repeats = 0;
+  Real mass_drift = kNaN;
+  int exit_code = -1;  ///< -1: not run (yet)
+  std::string message;
+  bool pareto = false;
+  [[nodiscard]] bool ok() const { return exit_code == kOk; }
+  [[nodiscard]] bool measured() const { return exit_code == kOk && rho.has_value(); }
+  [[nodiscard]] std::string title() const { return run->value.empty() ? run->label : run->label + " " + run->value; }
+};
+
+std::string csv_field(std::string_view s) {
+  if (s.find_first_of(",\"\r\n") == std::string_view::npos) return std::string(s);
+  std::string out = "\"";
+  for (char c : s) {
+    if (c == '"') out += '"';
+    out += c;
+  }
+  return out + "\"";
+}
+
+std::string num(double v, const char* spec = "{:.9g}") {
+  if (std::isnan(v)) return {};
+  return fmt::format(fmt::runtime(spec), v);
+}
+
+std::string overrides_text(const StudyRun& r) {
+  std::vector<std::string> parts;
+  for (const auto& o : r.overrides) parts.push_back(o.key + "=" + o.value);
+  return detail::join(parts, "; ");
+}
+
+std::string study_csv(const std::vector<Row>& rows) {
+  std::string out =
+      "label,method,points,L1_rho,L1_u,Linf_rho,wall_time_s,steps,scene,overrides,exit_code,value,L2_rho,Linf_u,"
+      "mass_drift,repeats,wall_time_min_s,pareto,run_dir,message\n";
+  for (const Row& r : rows) {
+    const bool ran = r.exit_code == kOk || r.exit_code == kNumerical;
+    const auto norm = [&](const std::optional<ErrorNorms>& n, Real ErrorNorms::*m) {
+      return n && ran ? num((*n).*m) : std::string();
+    };
+    const std::vector<std::string> fields = {
+        r.run->label,
+        r.method,
+        r.points ? fmt::format("{}", r.points) : std::string(),
+        norm(r.rho, &ErrorNorms::L1),
+        norm(r.u, &ErrorNorms::L1),
+        norm(r.rho, &ErrorNorms::Linf),
+        ran ? num(r.wall, "{:.6f}") : std::string(),
+        ran ? fmt::format("{}", r.steps) : std::string(),
+        r.run->scene_text,
+        overrides_text(*r.run),
+        fmt::format("{}", r.exit_code),
+        r.run->value,
+        norm(r.rho, &ErrorNorms::L2),
+        norm(r.u, &ErrorNorms::Linf),
+        ran ? num(r.mass_drift, "{:.3e}") : std::string(),
+        fmt::format("{}", r.repeats),
+        ran ? num(r.wall_min, "{:.6f}") : std::string(),
+        r.pareto ? "1" : "0",
+        "runs/" + r.run->name,
+        r.message,
+    };
+    std::vector<std::string> quoted;
+    for (const auto& f : fields) quoted.push_back(csv_field(f));
+    out += detail::join(quoted, ",") + "\n";
+  }
+  return out;
+}
+
+double median(std::vector<double> v) {
+  if (v.empty()) return kNaN;
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+std::string duration_text(double s) {
+  if (!(s >= 0) || !std::isfinite(s)) return "--";
+  if (s < 10) return fmt::format("{:.1f} s", s);
+  if (s < 60) return fmt::format("{:.0f} s", std::ceil(s));
+  const auto total = static_cast<long>(std::ceil(s));
+  if (total < 3600) return fmt::format("{} min {:02d} s", total / 60, total % 60);
+  return fmt::format("{} h {:02d} min", total / 3600, (total % 3600) / 60);
+}
+
+/// Scene diagnostics of a run. A value given by an override is located at the line of the
+/// study file that gave it, rather than at the anonymous "--set KEY".
+std::vector<Diagnostic> locate(const SceneError& e, const StudyRun& r) {
+  std::vector<Diagnostic> out = e.diagnostics();
+  for (Diagnostic& d : out) {
+    const std::string prefix = "--set ";
+    if (d.pos.file.rfind(prefix, 0) != 0) continue;
+    const std::string key = d.pos.file.substr(prefix.size());
+    for (auto it = r.overrides.rbegin(); it != r.overrides.rend(); ++it) {
+      if (it->key != key && key.rfind(it->key + ".", 0) != 0) continue;
+      d.message += fmt::format(" (override {}={} of scene {})", it->key, it->value, r.scene_text);
+      d.pos = it->pos;
+      break;
+    }
+  }
+  return out;
+}
+
+std::string first_message(const std::vector<Diagnostic>& diags) {
+  if (diags.empty()) return {};
+  std::string m = diags.front().str();
+  if (diags.size() > 1) m += fmt::format(" (and {} more)", diags.size() - 1);
+  return m;
+}
+
+/// The executable's folder (Linux), for finding share/ next to an installed or built pelton.
+std::optional<fs::path> exe_dir() {
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (ec) return std::nullopt;
+  return exe.parent_path();
+}
+
+fs::path find_plot_script(const StudyOptions& opt, const fs::path& study_file) {
+  if (!opt.plot_script.empty()) return opt.plot_script;
+  std::vector<fs::path> candidates;
+  const auto walk_up = [&](fs::path dir, std::initializer_list<const char*> rels) {
+    for (int depth = 0; depth < 8 && !dir.empty(); ++depth) {
+      for (const char* rel : rels) candidates.push_back(dir / rel);
+      if (dir == dir.parent_path()) break;
+      dir = dir.parent_path();
+    }
+  };
+  std::error_code ec;
+  // A study in a source tree (share/studies/), then the tree or prefix of the executable.
+  walk_up(fs::absolute(study_file, ec).parent_path(), {"share/plot/plot_study.py"});
+  if (auto d = exe_dir()) walk_up(*d, {"share/pelton/plot/plot_study.py", "share/plot/plot_study.py"});
+  for (const auto& c : candidates)
+    if (fs::is_regular_file(c, ec)) return c;
+  return {};
+}
+
+/// Runs a program (no shell) and waits for it; returns its exit status, or -1.
+int spawn_and_wait(const std::vector<std::string>& args) {
+  std::vector<char*> argv;
+  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  pid_t pid = 0;
+  if (posix_spawn(&pid, argv[0], nullptr, nullptr, argv.data(), environ) != 0) return -1;
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0) {
+    if (errno != EINTR) return -1;
+  }
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+void mark_pareto(std::vector<Row>& rows) {
+  for (Row& a : rows) {
+    if (!a.measured()) continue;
+    a.pareto = std::none_of(rows.begin(), rows.end(), [&](const Row& b) {
+      if (&a == &b || !b.measured()) return false;
+      const bool no_worse = b.wall <= a.wall && b.rho->L1 <= a.rho->L1;
+      const bool better = b.wall < a.wall || b.rho->L1 < a.rho->L1;
+      return no_worse && better;
+    });
+  }
+}
+
+/// Least-squares slope of log L1(rho) against log wall time (NaN with fewer than 2 runs).
+double work_precision_slope(const std::vector<const Row*>& rows) {
+  std::vector<std::pair<double, double>> xy;
+  for (const Row* r : rows)
+    if (r->measured() && r->wall > 0 && r->rho->L1 > 0) xy.emplace_back(std::log(r->wall), std::log(r->rho->L1));
+  if (xy.size() < 2) return kNaN;
+  double mx = 0, my = 0;
+  for (auto [x, y] : xy) mx += x, my += y;
+  mx /= static_cast<double>(xy.size());
+  my /= static_cast<double>(xy.size());
+  double sxx = 0, sxy = 0;
+  for (auto [x, y] : xy) sxx += (x - mx) * (x - mx), sxy += (x - mx) * (y - my);
+  return sxx > 0 ? sxy / sxx : kNaN;
+}
+
+std::string report_md(const Study& study, const std::vector<Row>& rows, int repeat, bool have_png, int exit_code) {
+  std::size_t ok = 0;
+  for (const Row& r : rows) ok += r.ok() ? 1 : 0;
+  const std::time_t now = std::time(nullptr);
+  std::array<char, 32> date{};
+  std::strftime(date.data(), date.size(), "%Y-%m-%d %H:%M", std::localtime(&now));
+  std::string md = fmt::format("# {}\n\n", study.title);
+  md += fmt::format("Study `{}`: {} run{}, {} ok; exit code {}. Written by pelton {} on {}.\n\n", study.file.string(),
+                    rows.size(), rows.size() == 1 ? "" : "s", ok, exit_code, PELTON_VERSION_STRING, date.data());
+  md += fmt::format(
+      "Wall time is the time-stepping time of a run (summary.json `wall_time_s`){}; errors are "
+      "against the scene's exact solution at the end time, volume-weighted over all domains. "
+      "Runs marked * are on the Pareto front: no other run is both faster and more accurate.\n\n",
+      repeat > 1 ? fmt::format(", the median of {} repetitions", repeat) : std::string());
+  if (have_png) md += "![L1(rho) against wall time](work_precision.png)\n\n";
+  else md += "(work_precision.png could not be drawn; see the log of `pelton study`.)\n\n";
+
+  md += "## Runs\n\n| series | value | method | points | steps | wall time (s) | L1(rho) | L1(u) | Linf(rho) | exit | |\n";
+  md += "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---|\n";
+  for (const Row& r : rows) {
+    const bool ran = r.exit_code == kOk || r.exit_code == kNumerical;
+    const auto norm = [&](const std::optional<ErrorNorms>& n, Real ErrorNorms::*m) {
+      return n && ran ? fmt::format("{:.4g}", (*n).*m) : std::string("-");
+    };
+    md += fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n", r.run->label,
+                      r.run->value.empty() ? "-" : r.run->value, r.method.empty() ? "-" : r.method,
+                      r.points ? fmt::format("{}", r.points) : "-", ran ? fmt::format("{}", r.steps) : "-",
+                      ran ? fmt::format("{:.4g}", r.wall) : "-", norm(r.rho, &ErrorNorms::L1), norm(r.u, &ErrorNorms::L1),
+                      norm(r.rho, &ErrorNorms::Linf), r.exit_code, r.pareto ? "*" : "");
+  }
+
+  md += "\n## Series\n\n| series | method | runs with errors | L1(rho) | wall time (s) | slope of log L1 against log time |\n";
+  md += "|---|---|---:|---|---|---:|\n";
+  std::vector<std::string> labels;
+  for (const Row& r : rows)
+    if (std::find(labels.begin(), labels.end(), r.run->label) == labels.end()) labels.push_back(r.run->label);
+  for (const auto& label : labels) {
+    std::vector<const Row*> mine;
+    for (const Row& r : rows)
+      if (r.run->label == label) mine.push_back(&r);
+    std::vector<const Row*> good;
+    for (const Row* r : mine)
+      if (r->measured()) good.push_back(r);
+    std::string err = "-", wall = "-";
+    if (!good.empty()) {
+      const auto [emin, emax] = std::minmax_element(good.begin(), good.end(), [](const Row* a, const Row* b) { return a->rho->L1 < b->rho->L1; });
+      const auto [tmin, tmax] = std::minmax_element(good.begin(), good.end(), [](const Row* a, const Row* b) { return a->wall < b->wall; });
+      err = fmt::format("{:.3g} .. {:.3g}", (*emin)->rho->L1, (*emax)->rho->L1);
+      wall = fmt::format("{:.3g} .. {:.3g}", (*tmin)->wall, (*tmax)->wall);
+    }
+    const double slope = work_precision_slope(good);
+    md += fmt::format("| {} | {} | {} of {} | {} | {} | {} |\n", label, mine.front()->method.empty() ? "-" : mine.front()->method,
+                      good.size(), mine.size(), err, wall, std::isnan(slope) ? std::string("-") : fmt::format("{:.2f}", slope));
+  }
+
+  std::vector<const Row*> front;
+  for (const Row& r : rows)
+    if (r.pareto) front.push_back(&r);
+  std::sort(front.begin(), front.end(), [](const Row* a, const Row* b) { return a->wall < b->wall; });
+  if (!front.empty()) {
+    md += "\n## Pareto front (fastest first)\n\n";
+    for (const Row* r : front)
+      md += fmt::format("- {} ({}): {:.4g} s, L1(rho) = {:.4g}\n", r->title(), r->method, r->wall, r->rho->L1);
+  }
+  bool any_failed = false;
+  for (const Row& r : rows) any_failed = any_failed || r.exit_code != kOk;
+  if (any_failed) {
+    md += "\n## Failed runs\n\n";
+    for (const Row& r : rows)
+      if (r.exit_code != kOk)
+        md += fmt::format("- {} (exit {}): {} (`runs/{}/`)\n", r.title(), r.exit_code, r.message.empty() ? "-" : r.message, r.run->name);
+  }
+  md += "\nPer-run results: `runs/<label>_<value>/summary.json` and `final.csv`; all numbers: `study.csv`.\n";
+  return md;
+}
+
+/// Relative cost of a run for the ETA: points times steps, with steps ~ points^(1/dim).
+double cost_estimate(const Row& r) {
+  const double n = static_cast<double>(std::max<std::size_t>(r.points, 1));
+  return n * std::pow(n, 1.0 / std::max(r.dim, 1));
+}
+
+void print(const std::vector<Diagnostic>& diags) {
+  for (const auto& d : diags) std::cerr << d.str() << "\n";
+}
+
+}  // namespace
+
+int run_study(const fs::path& file, const StudyOptions& opt) {
+  Study study;
+  try {
+    study = load_study(file);
+    if (opt.repeat && *opt.repeat < 1)
+      throw SceneError({Diagnostic{SourcePos{"--repeat", 0, 0}, fmt::format("--repeat = {} must be at least 1", *opt.repeat)}});
+  } catch (const SceneError& e) {
+    print(e.diagnostics());
+    std::cerr << fmt::format("{} error{} in study file; nothing was run\n", e.diagnostics().size(),
+                             e.diagnostics().size() == 1 ? "" : "s");
+    return kBadInput;
+  }
+  const int repeat = opt.repeat.value_or(study.repeat);
+  const fs::path out = opt.output_dir.empty() ? fs::path(file.stem()) : opt.output_dir;
+  fs::create_directories(out / "runs");
+  Registry reg(opt.plugin_path.empty() ? Registry::default_search_path() : opt.plugin_path);
+
+  const std::vector<StudyRun> runs = study.runs();
+  const std::size_t n = runs.size();
+  std::vector<Row> rows(n);
+  std::vector<std::optional<Scene>> scenes(n);
+
+  // Every scene is loaded and built before anything runs, so that a bad override in the
+  // last series is reported now rather than after the rest of the sweep.
+  for (std::size_t k = 0; k < n; ++k) {
+    Row& row = rows[k];
+    row.run = &runs[k];
+    std::vector<Override> overrides;
+    for (const auto& o : runs[k].overrides) overrides.push_back(o.to_override());
+    try {
+      scenes[k].emplace(Scene::load(runs[k].scene, overrides, reg));
+      const Simulation sim(*scenes[k], reg);
+      for (const auto& [name, d] : sim.domains()) row.points += d->points();
+      row.method = sim.domains().size() > 1 ? "coupled" : sim.domains().front().second->method();
+      row.dim = scenes[k]->dim();
+    } catch (const SceneError& e) {
+      const auto diags = locate(e, runs[k]);
+      log().error("run {} of {}: {}: invalid scene {}; it will not run", k + 1, n, row.title(), runs[k].scene_text);
+      print(diags);
+      row.exit_code = kBadInput;
+      row.message = first_message(diags);
+      scenes[k].reset();
+    } catch (const PluginError& e) {
+      log().error("run {} of {}: {}: {}; it will not run", k + 1, n, row.title(), e.what());
+      row.exit_code = kBadInput;
+      row.message = e.what();
+      scenes[k].reset();
+    } catch (const std::exception& e) {
+      log().error("run {} of {}: {}: internal error: {}; it will not run", k + 1, n, row.title(), e.what());
+      row.exit_code = kInternal;
+      row.message = e.what();
+      scenes[k].reset();
+    }
+  }
+
+  const auto write_csv = [&] { write_file_atomic(out / "study.csv", study_csv(rows)); };
+  const auto study_start = Clock::now();
+  for (std::size_t k = 0; k < n; ++k) {
+    Row& row = rows[k];
+    if (!scenes[k]) continue;
+    // ETA: the cost model calibrated on the runs done, within the series when it can be.
+    double series_time = 0, series_cost = 0, all_time = 0, all_cost = 0, eta = kNaN;
+    for (std::size_t j = 0; j < k; ++j) {
+      if (rows[j].exit_code < 0 || rows[j].repeats == 0) continue;
+      const double c = cost_estimate(rows[j]) * rows[j].repeats;
+      all_time += rows[j].elapsed, all_cost += c;
+      if (rows[j].run->label == row.run->label) series_time += rows[j].elapsed, series_cost += c;
+    }
+    if (all_cost > 0) {
+      eta = 0;
+      for (std::size_t j = k; j < n; ++j) {
+        if (!scenes[j]) continue;
+        const bool same = rows[j].run->label == row.run->label && series_cost > 0;
+        eta += cost_estimate(rows[j]) * repeat * (same ? series_time / series_cost : all_time / all_cost);
+      }
+    }
+    log().info("run {} of {}: {} ({}, {} points) ... ETA {}", k + 1, n, row.title(), row.method, row.points,
+               duration_text(eta));
+
+    const auto t0 = Clock::now();
+    std::vector<double> walls;
+    try {
+      for (int rep = 0; rep < repeat; ++rep) {
+        Simulation sim(*scenes[k], reg);
+        RunOptions ro;
+        ro.output_dir = out / "runs" / runs[k].name;
+        ro.progress = false;
+        ro.write_files = rep == 0;
+        const RunResult r = sim.run(ro);
+        walls.push_back(r.wall_time_s);
+        ++row.repeats;
+        if (rep == 0) {
+          row.rho = r.err_rho;
+          row.u = r.err_u;
+          row.steps = r.steps;
+          row.points = r.points;
+          row.mass_drift = r.mass_drift;
+        }
+        row.exit_code = r.exit_code == 0 ? kOk : kNumerical;
+        if (r.failure) {
+          row.message = r.failure->domain.empty()
+                            ? r.failure->failure.what
+                            : fmt::format("{} in domain '{}'", r.failure->failure.what, r.failure->domain);
+          break;
+        }
+      }
+    } catch (const SceneError& e) {
+      const auto diags = locate(e, runs[k]);
+      print(diags);
+      row.exit_code = kBadInput;
+      row.message = first_message(diags);
+    } catch (const std::exception& e) {
+      log().error("run {} of {}: {}: internal error: {}", k + 1, n, row.title(), e.what());
+      row.exit_code = kInternal;
+      row.message = e.what();
+    }
+    row.wall = median(walls);
+    if (!walls.empty()) row.wall_min = *std::min_element(walls.begin(), walls.end());
+    row.elapsed = std::chrono::duration<double>(Clock::now() - t0).count();
+    if (row.exit_code == kOk && row.rho) {
+      log().info("run {} of {}: {}: L1(rho) = {:.4g}, L1(u) = {:.4g}, {:.3g} s, {} steps", k + 1, n, row.title(),
+                 row.rho->L1, row.u->L1, row.wall, row.steps);
+    } else if (row.exit_code == kOk) {
+      log().info("run {} of {}: {}: {:.3g} s, {} steps (the scene has no exact solution: no errors)", k + 1, n,
+                 row.title(), row.wall, row.steps);
+    } else {
+      log().error("run {} of {}: {}: failed (exit {}): {}; the sweep goes on", k + 1, n, row.title(), row.exit_code,
+                  row.message);
+    }
+    write_csv();
+  }
+  mark_pareto(rows);
+  write_csv();
+
+  int code = kOk;
+  const auto any = [&](int c) { return std::any_of(rows.begin(), rows.end(), [c](const Row& r) { return r.exit_code == c; }); };
+  if (any(kBadInput)) code = kBadInput;
+  else if (any(kInternal)) code = kInternal;
+  else if (any(kNumerical)) code = kNumerical;
+
+  bool have_png = false;
+  const fs::path png = out / "work_precision.png";
+  if (opt.plot) {
+    std::error_code ec;
+    fs::remove(png, ec);  // a stale picture must not pass for this study's
+    const fs::path script = find_plot_script(opt, file);
+    if (script.empty()) {
+      log().warn("share/plot/plot_study.py not found; no work_precision.png");
+    } else if (!fs::exists(opt.python, ec)) {
+      log().warn("{} not found (Debian's python3 with python3-matplotlib draws the plot); no work_precision.png",
+                 opt.python.string());
+    } else {
+      const int rc = spawn_and_wait({opt.python.string(), script.string(), (out / "study.csv").string(), "--output",
+                                     png.string(), "--title=" + study.title});
+      have_png = rc == 0 && fs::is_regular_file(png, ec);
+      if (!have_png) log().warn("{} {} failed (exit {}); no work_precision.png", opt.python.string(), script.string(), rc);
+    }
+  }
+  write_file_atomic(out / "report.md", report_md(study, rows, repeat, have_png, code));
+  std::size_t ok = 0;
+  for (const Row& r : rows) ok += r.ok() ? 1 : 0;
+  log().info("study: {} of {} runs ok in {}; results in {}/ (study.csv, {}report.md)", ok, n,
+             duration_text(std::chrono::duration<double>(Clock::now() - study_start).count()), out.string(),
+             have_png ? "work_precision.png, " : "");
+  return code;
+}
+
+}  // namespace pelton

@@ -1,0 +1,284 @@
+// `pelton study`: study files are validated with positions, a sweep writes one CSV row per
+// run with the columns promised, and a run that fails is recorded while the sweep goes on.
+#include "pelton/study.hpp"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace fs = std::filesystem;
+using pelton::Diagnostic;
+using pelton::SceneError;
+
+namespace {
+
+const fs::path kSource = PELTON_SOURCE_DIR;
+const fs::path kScenes = kSource / "share" / "scenes";
+
+fs::path temp_dir(const std::string& tag) {
+  const auto d = fs::temp_directory_path() / ("pelton_study_" + tag + "_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+std::string read(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+void write(const fs::path& p, const std::string& text) { std::ofstream(p) << text; }
+
+/// Minimal CSV reader (quoted fields with "" escapes, no newlines inside fields).
+std::vector<std::string> split_csv_line(const std::string& line) {
+  std::vector<std::string> out(1);
+  bool quoted = false;
+  for (std::size_t i = 0; i < line.size(); ++i) {
+    const char c = line[i];
+    if (quoted) {
+      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"') out.back() += '"', ++i;
+      else if (c == '"') quoted = false;
+      else out.back() += c;
+    } else if (c == '"') {
+      quoted = true;
+    } else if (c == ',') {
+      out.emplace_back();
+    } else {
+      out.back() += c;
+    }
+  }
+  return out;
+}
+
+using CsvRow = std::map<std::string, std::string>;
+
+std::vector<CsvRow> read_csv(const fs::path& p, std::vector<std::string>* header = nullptr) {
+  std::ifstream in(p);
+  std::string line;
+  std::vector<CsvRow> rows;
+  if (!std::getline(in, line)) return rows;
+  const auto cols = split_csv_line(line);
+  if (header) *header = cols;
+  while (std::getline(in, line)) {
+    const auto f = split_csv_line(line);
+    EXPECT_EQ(f.size(), cols.size()) << line;
+    CsvRow r;
+    for (std::size_t k = 0; k < cols.size() && k < f.size(); ++k) r[cols[k]] = f[k];
+    rows.push_back(std::move(r));
+  }
+  return rows;
+}
+
+pelton::StudyOptions options(const fs::path& out, bool plot = false) {
+  pelton::StudyOptions o;
+  o.output_dir = out;
+  o.plot = plot;
+  o.plugin_path = {PELTON_TEST_PLUGIN_DIR};
+  return o;
+}
+
+std::vector<Diagnostic> diagnostics_of(const std::string& text, const fs::path& base = kScenes) {
+  try {
+    (void)pelton::parse_study(text, "study.toml", base);
+  } catch (const SceneError& e) {
+    return e.diagnostics();
+  }
+  return {};
+}
+
+bool has(const std::vector<Diagnostic>& diags, int line, int column, const std::string& part) {
+  for (const auto& d : diags)
+    if (d.pos.file == "study.toml" && d.pos.line == line && d.pos.column == column &&
+        d.message.find(part) != std::string::npos)
+      return true;
+  return false;
+}
+
+std::string all(const std::vector<Diagnostic>& diags) {
+  std::string s;
+  for (const auto& d : diags) s += d.str() + "\n";
+  return s;
+}
+
+}  // namespace
+
+TEST(Study, SmokeStudyWritesOneRowPerRunWithTheColumnsAndFilesOfEveryRun) {
+  const fs::path out = temp_dir("smoke");
+  const bool python = fs::exists("/usr/bin/python3");
+  ASSERT_EQ(pelton::run_study(kSource / "share" / "studies" / "smoke.toml", options(out, python)), 0);
+
+  std::vector<std::string> header;
+  const auto rows = read_csv(out / "study.csv", &header);
+  for (const char* col : {"label", "method", "points", "L1_rho", "L1_u", "Linf_rho", "wall_time_s", "steps", "scene",
+                          "overrides", "exit_code"})
+    EXPECT_NE(std::find(header.begin(), header.end(), col), header.end()) << col;
+  ASSERT_EQ(rows.size(), 3u);
+
+  const std::vector<std::string> method = {"sph", "sph", "fv"}, points = {"200", "400", "400"};
+  for (std::size_t k = 0; k < rows.size(); ++k) {
+    const auto& r = rows[k];
+    EXPECT_EQ(r.at("exit_code"), "0");
+    EXPECT_EQ(r.at("method"), method[k]);
+    EXPECT_EQ(r.at("points"), points[k]);
+    EXPECT_GT(std::stod(r.at("wall_time_s")), 0.0);
+    EXPECT_GT(std::stoul(r.at("steps")), 0u);
+    const double l1 = std::stod(r.at("L1_rho")), linf = std::stod(r.at("Linf_rho"));
+    EXPECT_TRUE(std::isfinite(l1) && l1 > 0) << l1;
+    EXPECT_GE(linf, l1);  // a mean of |e| never exceeds its maximum
+    EXPECT_NE(r.at("overrides").find("run.end_time=1.0e-5"), std::string::npos) << r.at("overrides");
+    EXPECT_TRUE(fs::is_regular_file(out / r.at("run_dir") / "summary.json")) << r.at("run_dir");
+    EXPECT_TRUE(fs::is_regular_file(out / r.at("run_dir") / "final.csv")) << r.at("run_dir");
+  }
+  EXPECT_EQ(rows[0].at("run_dir"), "runs/SPH-ALE_200");
+  EXPECT_NE(rows[1].at("overrides").find("domains.sph.particles=400"), std::string::npos);
+  // Twice the particles across the same smeared discontinuity: clearly less L1 error.
+  EXPECT_LT(std::stod(rows[1].at("L1_rho")), 0.8 * std::stod(rows[0].at("L1_rho")));
+
+  const std::string report = read(out / "report.md");
+  EXPECT_NE(report.find("| SPH-ALE | 400 | sph | 400 |"), std::string::npos) << report;
+  if (python) {
+    // Drawn by share/plot/plot_study.py: a real PNG, referenced by the report.
+    const std::string png = read(out / "work_precision.png");
+    ASSERT_GT(png.size(), 1000u);
+    EXPECT_EQ(png.substr(1, 3), "PNG");
+    EXPECT_NE(report.find("](work_precision.png)"), std::string::npos);
+  }
+  fs::remove_all(out);
+}
+
+TEST(Study, BadStudyFileGivesEveryProblemPositionedAndRunsNothing) {
+  const std::string text =
+      "[study]\n"                                                               // 1
+      "repeat = 0\n"                                                            // 2
+      "[[series]]\n"                                                            // 3
+      "lable = \"SPH\"\n"                                                       // 4
+      "scene = \"shock_tube_sph.toml\"\n"                                       // 5
+      "set = [\"run.end_time\", 3]\n"                                           // 6
+      "sweep = { key = \"domains.sph.particles\", values = [] }\n"              // 7
+      "[[series]]\n"                                                            // 8
+      "label = \"FV\"\n"                                                        // 9
+      "scene = \"no_such_scene.toml\"\n"                                        // 10
+      "sweep = { key = [\"domains.fv.cells\", \"run.cfl\"], values = [[100, 0.4], 200] }\n"  // 11
+      "[[series]]\n"                                                            // 12
+      "label = \"FV\"\n"                                                        // 13
+      "scene = \"shock_tube_fv.toml\"\n";                                       // 14
+  const auto d = diagnostics_of(text);
+  EXPECT_TRUE(has(d, 2, 10, "study.repeat = 0 is out of range; valid: >= 1")) << all(d);
+  EXPECT_TRUE(has(d, 4, 1, "unknown key series[1].lable; did you mean 'label'?")) << all(d);
+  EXPECT_TRUE(has(d, 3, 1, "missing required key series[1].label")) << all(d);
+  EXPECT_TRUE(has(d, 6, 8, "series[1].set[1]: override 'run.end_time' has no '='")) << all(d);
+  EXPECT_TRUE(has(d, 6, 24, "series[1].set[2]: expected a string KEY=VALUE, got integer 3")) << all(d);
+  EXPECT_TRUE(has(d, 7, 51, "series[1].sweep.values: expected a non-empty array")) << all(d);
+  EXPECT_TRUE(has(d, 10, 9, "series[2].scene: no such file")) << all(d);
+  EXPECT_TRUE(has(d, 11, 72, "series[2].sweep.values[2]: expected an array of 2 values (one per key)")) << all(d);
+  EXPECT_TRUE(has(d, 13, 9, "series[3].label 'FV' is already used by the series at study.toml:9:9")) << all(d);
+  EXPECT_EQ(d.size(), 9u) << all(d);
+
+  // A TOML syntax error is positioned too; a study without series is an error.
+  EXPECT_TRUE(has(diagnostics_of("[study]\ntitle = \"x\n"), 2, 11, "TOML syntax error")) << all(diagnostics_of("[study]\ntitle = \"x\n"));
+  EXPECT_TRUE(has(diagnostics_of("[studdy]\n"), 1, 2, "unknown key studdy; did you mean 'study'?")) << all(diagnostics_of("[studdy]\n"));
+  EXPECT_TRUE(has(diagnostics_of("[study]\n"), 1, 1, "the study has no series")) << all(diagnostics_of("[study]\n"));
+
+  // Through run_study: exit 2 and no output folder at all.
+  const fs::path dir = temp_dir("bad");
+  write(dir / "bad.toml", text);
+  testing::internal::CaptureStderr();
+  EXPECT_EQ(pelton::run_study(dir / "bad.toml", options(dir / "out")), 2);
+  const std::string err = testing::internal::GetCapturedStderr();
+  EXPECT_NE(err.find("bad.toml:4:1: error: unknown key series[1].lable"), std::string::npos) << err;
+  EXPECT_NE(err.find("errors in study file; nothing was run"), std::string::npos) << err;
+  EXPECT_FALSE(fs::exists(dir / "out"));
+  fs::remove_all(dir);
+}
+
+TEST(Study, FailingRunIsRecordedWithItsExitCodeAndTheSweepGoesOn) {
+  const fs::path dir = temp_dir("failing");
+  const std::string sph = (kScenes / "shock_tube_sph.toml").string(), fv = (kScenes / "shock_tube_fv.toml").string();
+  // run.max_steps = 1 stops the first run after one step: a numerical failure (exit 3).
+  write(dir / "numerical.toml",
+        "[[series]]\nlabel = \"steps\"\nscene = \"" + sph +
+            "\"\nset = [\"run.end_time=2e-6\", \"domains.sph.particles=1000\"]\n"
+            "sweep = { key = \"run.max_steps\", values = [1, 100000] }\n");
+  ASSERT_EQ(pelton::run_study(dir / "numerical.toml", options(dir / "numerical")), 3);
+  auto rows = read_csv(dir / "numerical" / "study.csv");
+  ASSERT_EQ(rows.size(), 2u);
+  EXPECT_EQ(rows[0].at("exit_code"), "3");
+  EXPECT_NE(rows[0].at("message").find("max_steps"), std::string::npos) << rows[0].at("message");
+  EXPECT_EQ(rows[0].at("steps"), "1");
+  EXPECT_TRUE(fs::is_regular_file(dir / "numerical" / "runs" / "steps_1" / "summary.json"));
+  EXPECT_EQ(rows[1].at("exit_code"), "0");
+  EXPECT_GT(std::stoul(rows[1].at("steps")), 1u);
+  EXPECT_FALSE(rows[1].at("L1_rho").empty());
+
+  // An override the scene rejects (line 5 of the study): that run is exit 2, positioned at
+  // the study line that gave the value; the runs after it still happen; the study is exit 2.
+  write(dir / "scene_error.toml",
+        "[[series]]\n"
+        "label = \"sph\"\n"
+        "scene = \"" + sph + "\"\n"
+        "set = [\"run.end_time=2e-6\"]\n"
+        "sweep = { key = \"domains.sph.particles\", values = [\"many\", 100] }\n"
+        "[[series]]\n"
+        "label = \"fv\"\n"
+        "scene = \"" + fv + "\"\n"
+        "set = [\"run.end_time=2e-6\", \"domains.fv.cells=100\"]\n");
+  testing::internal::CaptureStderr();
+  EXPECT_EQ(pelton::run_study(dir / "scene_error.toml", options(dir / "scene_error")), 2);
+  const std::string err = testing::internal::GetCapturedStderr();
+  EXPECT_NE(err.find("scene_error.toml:5:52: error: domains.sph.particles: expected an integer"), std::string::npos) << err;
+  rows = read_csv(dir / "scene_error" / "study.csv");
+  ASSERT_EQ(rows.size(), 3u);
+  EXPECT_EQ(rows[0].at("exit_code"), "2");
+  EXPECT_TRUE(rows[0].at("wall_time_s").empty());
+  EXPECT_NE(rows[0].at("message").find("expected an integer"), std::string::npos) << rows[0].at("message");
+  EXPECT_EQ(rows[1].at("exit_code"), "0");
+  EXPECT_EQ(rows[1].at("points"), "100");
+  EXPECT_EQ(rows[2].at("exit_code"), "0");
+  EXPECT_EQ(rows[2].at("method"), "fv");
+  const std::string report = read(dir / "scene_error" / "report.md");
+  EXPECT_NE(report.find("## Failed runs"), std::string::npos) << report;
+  fs::remove_all(dir);
+}
+
+TEST(Study, SweepOfSeveralKeysRunsThemInStepWithTomlValuesAndSafeFolderNames) {
+  const auto study = pelton::parse_study(
+      "[study]\ntitle = \"t\"\nrepeat = 3\n"                                                    // 1-3
+      "[[series]]\nlabel = \"coupled / MLS\"\nscene = \"shock_tube_coupled.toml\"\n"            // 4-6
+      "set = [\"run.end_time=1e-5\"]\n"                                                          // 7
+      "[series.sweep]\nkey = [\"domains.sph.particles\", \"domains.fv.cells\", \"coupling.interpolator.type\"]\n"
+      "values = [[400, 100, \"mls\"], [800, 200.0, \"shepard\"]]\n"                              // 10
+      "[[series]]\nlabel = \"single\"\nscene = \"shock_tube_fv.toml\"\n"                        // 11-13
+      "[[series]]\nlabel = \"dup\"\nscene = \"shock_tube_fv.toml\"\n"
+      "sweep = { key = \"domains.fv.cells\", values = [100, 100] }\n",
+      "study.toml", kScenes);
+  EXPECT_EQ(study.title, "t");
+  EXPECT_EQ(study.repeat, 3);
+  const auto runs = study.runs();
+  ASSERT_EQ(runs.size(), 5u);
+  EXPECT_EQ(runs[0].label, "coupled / MLS");
+  EXPECT_EQ(runs[0].value, "400/100/mls");
+  EXPECT_EQ(runs[0].name, "coupled_MLS_400_100_mls");
+  EXPECT_EQ(runs[0].scene, (kScenes / "shock_tube_coupled.toml").lexically_normal());
+  ASSERT_EQ(runs[1].overrides.size(), 4u);
+  EXPECT_EQ(runs[1].overrides[0].key, "run.end_time");
+  EXPECT_EQ(runs[1].overrides[0].value, "1e-5");
+  EXPECT_EQ(runs[1].overrides[1].key, "domains.sph.particles");
+  EXPECT_EQ(runs[1].overrides[1].value, "800");      // integers stay integers
+  EXPECT_EQ(runs[1].overrides[2].value, "200.0");    // reals stay reals
+  EXPECT_EQ(runs[1].overrides[3].value, "\"shepard\"");
+  EXPECT_EQ(runs[1].overrides[3].pos.line, 10);
+  EXPECT_EQ(runs[2].name, "single");
+  EXPECT_EQ(runs[2].value, "");
+  EXPECT_TRUE(runs[2].overrides.empty());
+  EXPECT_EQ(runs[3].name, "dup_100");
+  EXPECT_EQ(runs[4].name, "dup_100_2");  // run folders never collide
+}
