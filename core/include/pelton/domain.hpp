@@ -69,7 +69,9 @@ struct Failure {
 // ---- Coupling hooks (see core/include/pelton/coupling.hpp for the manager) -----------
 
 /// Points of another domain that act as neighbours in a particle domain's sums
-/// (FV cells in the overlap): positions, volumes, primitive state, transport velocity 0.
+/// (FV cells in the overlap): positions, volumes, primitive state. The particle domain
+/// gives them its own transport rule (Lagrangian: v0 = v at the cell): with v0 = 0 the
+/// volume equation of Lagrangian particles would see a false divergence at the mesh.
 struct ExternalPoints {
   std::vector<Real> x;       ///< n * dim
   std::vector<Real> volume;  ///< n

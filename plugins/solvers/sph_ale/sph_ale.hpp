@@ -1,0 +1,841 @@
+#pragma once
+// SPH-ALE (Vila 1999) particle domain, NUMERICS.md sections 2 and 5.
+//
+// State vector (combined linearly by the core's Integrator), n particles, dimension D:
+//     [ x (n*D) | w (n) | m = w rho (n) | m v (n*D) ]
+// Positions and vectors are stored interleaved per particle (x0 y0 x1 y1 ...), which is
+// what ParticleCoupling exposes; every other field is its own contiguous array (SoA).
+//
+// Per right-hand side, all interactions go through one pair list (each pair i < j once):
+// "points" are the real particles [0, n), then ghost particles mirrored across the
+// non-periodic faces, then external points (FV cells in a coupling overlap). Ghosts and
+// external points are neighbours only: a pair with j >= n updates i alone.
+// Reconstructed left/right states of ALL pairs go to ONE RiemannSolver::solve() call;
+// the flux is added to i and subtracted from j with the same product w_i w_j, so total
+// mass and momentum are conserved to round-off (periodic faces: minimum image, no ghosts).
+// The pair list is a Verlet list (cell search with a skin, reused while particles move
+// less than half the skin), filtered at every stage, so it always equals a fresh search.
+#include <Eigen/Dense>
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <memory>
+#include <optional>
+#include <span>
+#include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "neighbours.hpp"
+#include "pelton/boundary.hpp"
+#include "pelton/domain.hpp"
+#include "pelton/kernel.hpp"
+#include "pelton/limiter.hpp"
+#include "pelton/riemann.hpp"
+
+namespace pelton::sph {
+
+enum class Transport { lagrangian, eulerian, prescribed };
+
+struct Settings {
+  Index particles = 100;  ///< along x; other axes get the same spacing (rounded to fit)
+  Transport transport = Transport::lagrangian;
+  std::array<Real, 3> transport_velocity{0, 0, 0};  ///< prescribed: constant v0
+  Real h_over_dx = 2.0;
+  Limiter limiter = Limiter::minmod;
+  bool renormalise = false;
+  /// Verlet skin of the neighbour list, in units of the support radius (0: new cell
+  /// search at every stage). Results do not depend on it.
+  Real skin = 0.15;
+};
+
+/// Initial particle lattice: `particles` along x (spacing dx = Lx / particles); along the
+/// other axes round(L/dx) particles (at least 1) with spacing L/count, so the lattice
+/// fills the box exactly. Particles sit at the centres of their lattice cells.
+struct Lattice {
+  std::array<Index, 3> count{1, 1, 1};
+  std::array<Real, 3> spacing{1, 1, 1};
+  [[nodiscard]] Index total(int dim) const {
+    Index t = 1;
+    for (int d = 0; d < dim; ++d) t *= count[d];
+    return t;
+  }
+};
+
+inline Lattice make_lattice(int dim, const Box& b, Index particles) {
+  Lattice l;
+  const Real dx = (b.upper[0] - b.lower[0]) / static_cast<Real>(particles);
+  for (int d = 0; d < dim; ++d) {
+    const Real len = b.upper[d] - b.lower[d];
+    l.count[d] = d == 0 ? particles : std::max<Index>(1, std::llround(len / dx));
+    l.spacing[d] = len / static_cast<Real>(l.count[d]);
+  }
+  return l;
+}
+
+/// Parameter problems a schema cannot express: (key, message) of the first one.
+/// `support` is the kernel support radius in units of h.
+inline std::optional<std::pair<std::string, std::string>> validate(const Settings& s, const Context& ctx,
+                                                                   Real support,
+                                                                   std::size_t velocity_entries) {
+  if (ctx.dim < 1 || ctx.dim > 3)
+    return std::pair{std::string("particles"), std::string("dimension must be 1, 2 or 3")};
+  if (s.transport == Transport::prescribed && velocity_entries == 0)
+    return std::pair{std::string("transport"),
+                     "transport = \"prescribed\" needs transport_velocity (one entry per dimension)"};
+  if (s.transport == Transport::prescribed && velocity_entries != static_cast<std::size_t>(ctx.dim))
+    return std::pair{std::string("transport_velocity"), "transport_velocity needs one entry per dimension (" +
+                                                            std::to_string(ctx.dim) + "), got " +
+                                                            std::to_string(velocity_entries)};
+  if (s.transport != Transport::prescribed && velocity_entries > 0)
+    return std::pair{std::string("transport_velocity"),
+                     std::string("transport_velocity is only used with transport = \"prescribed\"")};
+  const Lattice l = make_lattice(ctx.dim, ctx.bounds, s.particles);
+  const Real h = s.h_over_dx * l.spacing[0];
+  const Real radius = support * h;
+  if (static_cast<double>(l.total(ctx.dim)) >= 4.0e9)
+    return std::pair{std::string("particles"), std::string("too many particles (limit 4e9)")};
+  static const char* axis = "xyz";
+  for (int d = 0; d < ctx.dim; ++d) {
+    const Real len = ctx.bounds.upper[d] - ctx.bounds.lower[d];
+    if (ctx.boundaries[static_cast<std::size_t>(2 * d)].type == BoundaryType::periodic && len < 3.0 * radius)
+      return std::pair{std::string("particles"),
+                       std::string("periodic ") + axis[d] + " axis of length " + std::to_string(len) +
+                           " is shorter than 3 kernel supports (" + std::to_string(3.0 * radius) +
+                           "); use more particles or a smaller h_over_dx"};
+  }
+  return std::nullopt;
+}
+
+template <int D>
+class SphAle final : public Domain, public ParticleCoupling {
+ public:
+  using V = Vec<D>;
+  using M = Eigen::Matrix<Real, D, D>;
+
+  SphAle(const Settings& s, const Context& ctx, std::shared_ptr<const Kernel> kernel,
+         std::shared_ptr<const RiemannSolver> riemann)
+      : set_(s),
+        eos_(ctx.eos),
+        bounds_(ctx.bounds),
+        kernel_(std::move(kernel)),
+        riemann_(std::move(riemann)),
+        search_(periodic_axes(ctx), lower_of(ctx.bounds), upper_of(ctx.bounds)) {
+    if (ctx.dim != D) throw std::invalid_argument("sph-ale: context dimension differs from the template");
+    if (!kernel_ || !riemann_) throw std::invalid_argument("sph-ale: kernel and Riemann solver required");
+    if (!ctx.initial) throw std::invalid_argument("sph-ale: no initial condition");
+    for (int f = 0; f < 2 * D; ++f)
+      bc_[static_cast<std::size_t>(f)] = ctx.boundaries[static_cast<std::size_t>(f)];
+    for (int d = 0; d < D; ++d) {
+      periodic_[d] = bc_[static_cast<std::size_t>(2 * d)].type == BoundaryType::periodic;
+      gravity_[d] = ctx.gravity[static_cast<std::size_t>(d)];
+      v0_prescribed_[d] = s.transport_velocity[static_cast<std::size_t>(d)];
+    }
+    // Faces near which particles do not follow the flow (see transport_ramp()).
+    for (int f = 0; f < 2 * D; ++f) {
+      const BoundaryType t = bc_[static_cast<std::size_t>(f)].type;
+      const bool open =
+          t == BoundaryType::transmissive || t == BoundaryType::inlet || t == BoundaryType::outlet;
+      buffered_[static_cast<std::size_t>(f)] =
+          t != BoundaryType::periodic && (s.transport == Transport::prescribed || open);
+    }
+
+    const Lattice lat = make_lattice(D, bounds_, s.particles);
+    n_ = static_cast<std::size_t>(lat.total(D));
+    h_ = s.h_over_dx * lat.spacing[0];
+    radius_ = kernel_->support() * h_;
+    if (!search_.radius_fits(radius_))
+      throw std::invalid_argument("sph-ale: periodic axis shorter than 3 kernel supports");
+    // The candidate search radius R (1 + skin) must fit 3 times into periodic axes too.
+    skin_ = std::max<Real>(0.0, s.skin);
+    for (int d = 0; d < D; ++d)
+      if (periodic_[d])
+        skin_ = std::min(skin_, (bounds_.upper[d] - bounds_.lower[d]) / (3.0 * radius_) - 1.0);
+    skin_ = std::max<Real>(0.0, skin_);
+    Real w0 = 1;
+    for (int d = 0; d < D; ++d) w0 *= lat.spacing[d];
+
+    state_.assign(n_ * (2 * D + 2), 0.0);
+    h_all_.assign(n_, h_);
+    std::array<Index, 3> k{0, 0, 0};
+    for (std::size_t p = 0; p < n_; ++p) {
+      std::array<Real, 3> x{0, 0, 0}, v{0, 0, 0};
+      for (int d = 0; d < D; ++d) x[d] = bounds_.lower[d] + (static_cast<Real>(k[d]) + 0.5) * lat.spacing[d];
+      Real rho = 0;
+      ctx.initial(x.data(), rho, v.data());
+      for (int d = 0; d < D; ++d) state_[p * D + d] = x[d];
+      state_[ow() + p] = w0;
+      state_[om() + p] = w0 * rho;
+      for (int d = 0; d < D; ++d) state_[op() + p * D + d] = w0 * rho * v[d];
+      for (int d = 0; d < D; ++d) {  // x fastest
+        if (++k[d] < lat.count[d]) break;
+        k[d] = 0;
+      }
+    }
+    state_changed(0.0);
+  }
+
+  // ---- Domain ---------------------------------------------------------------------------
+  [[nodiscard]] std::string method() const override { return "sph"; }
+  [[nodiscard]] std::size_t points() const override { return n_; }
+  [[nodiscard]] std::span<Real> state() override { return state_; }
+
+  void state_changed(Real /*t*/) override {
+    update_primitives();
+    if (overlap_active_) {
+      geometry_dirty_ = true;  // the coupling's set_overlap() comes before the next rhs
+    } else {
+      build_geometry();
+    }
+  }
+
+  [[nodiscard]] std::optional<Failure> rhs(Real t, std::span<Real> dudt) override {
+    if (dudt.size() != state_.size()) throw std::invalid_argument("sph-ale: rhs size mismatch");
+    if (geometry_dirty_ || geometry_overlap_ != overlap_active_) build_geometry();
+    ghost_states(t);
+    if (set_.limiter != Limiter::none) gradients();
+    switch (set_.limiter) {
+      case Limiter::none:
+        fill_batch<Limiter::none>();
+        break;
+      case Limiter::minmod:
+        fill_batch<Limiter::minmod>();
+        break;
+      case Limiter::van_leer:
+        fill_batch<Limiter::van_leer>();
+        break;
+      case Limiter::superbee:
+        fill_batch<Limiter::superbee>();
+        break;
+      case Limiter::unlimited:
+        fill_batch<Limiter::unlimited>();
+        break;
+    }
+    const std::size_t np = pairs_.size();
+    RiemannBatch b;
+    b.n = np;
+    b.rho_l = rl_.data();
+    b.u_l = ul_.data();
+    b.rho_r = rr_.data();
+    b.u_r = ur_.data();
+    b.s = s_.data();
+    b.mass_flux = mf_.data();
+    b.momentum_flux = pf_.data();
+    const RiemannResult res = riemann_->solve(b);
+    if (!res.ok()) {
+      const std::size_t k = np == 0 ? 0 : std::min(res.failed, np - 1);
+      return failure(pairs_.i[k], "vacuum in Riemann problem");
+    }
+    if (set_.renormalise)
+      scatter<true>(dudt);
+    else
+      scatter<false>(dudt);
+    return std::nullopt;
+  }
+
+  /// cfl * min_i h_i / max_i (c_i + |v_i - v0_i|): the signal speed relative to the
+  /// particle's own motion (the Riemann problems are solved in frames moving with v0).
+  [[nodiscard]] Real stable_dt(Real cfl) const override {
+    Real smax = 0;
+    for (std::size_t i = 0; i < n_; ++i) {
+      const Real c = eos_.sound_speed(prho_[i]);
+      Real rel2 = 0;
+      for (int d = 0; d < D; ++d) {
+        const Real e = pv_[i * D + d] - pv0_[i * D + d];
+        rel2 += e * e;
+      }
+      smax = std::max(smax, c + std::sqrt(rel2));
+    }
+    return smax > 0 ? cfl * h_ / smax : std::numeric_limits<Real>::infinity();
+  }
+
+  /// Wraps positions back into the box along periodic axes (only between steps: inside
+  /// a step the integrator combines positions linearly, which a jump by a period breaks).
+  void end_step(Real t) override {
+    bool moved = false;
+    for (std::size_t i = 0; i < n_; ++i)
+      for (int d = 0; d < D; ++d) {
+        if (!periodic_[d]) continue;
+        Real& x = state_[i * D + d];
+        const Real len = bounds_.upper[d] - bounds_.lower[d];
+        if (x < bounds_.lower[d] || x >= bounds_.upper[d]) {
+          x -= len * std::floor((x - bounds_.lower[d]) / len);
+          if (x >= bounds_.upper[d]) x = bounds_.lower[d];
+          moved = true;
+        }
+      }
+    if (moved) state_changed(t);
+  }
+
+  [[nodiscard]] Totals totals() const override {
+    Totals tot;
+    for (std::size_t i = 0; i < n_; ++i) tot.mass += state_[om() + i];
+    for (std::size_t i = 0; i < n_; ++i)
+      for (int d = 0; d < D; ++d) tot.momentum[static_cast<std::size_t>(d)] += state_[op() + i * D + d];
+    return tot;
+  }
+
+  [[nodiscard]] Samples samples() const override {
+    Samples s;
+    s.dim = D;
+    s.x.assign(state_.begin(), state_.begin() + static_cast<std::ptrdiff_t>(n_ * D));
+    s.weight.assign(state_.begin() + static_cast<std::ptrdiff_t>(ow()),
+                    state_.begin() + static_cast<std::ptrdiff_t>(ow() + n_));
+    s.rho.resize(n_);
+    s.p.resize(n_);
+    s.v.resize(n_ * D);
+    for (std::size_t i = 0; i < n_; ++i) {
+      const Real m = state_[om() + i];
+      s.rho[i] = m / state_[ow() + i];
+      s.p[i] = eos_.pressure(s.rho[i]);
+      for (int d = 0; d < D; ++d) s.v[i * D + d] = state_[op() + i * D + d] / m;
+    }
+    return s;
+  }
+
+  [[nodiscard]] std::optional<Failure> check() const override {
+    for (std::size_t i = 0; i < n_; ++i) {
+      bool finite = std::isfinite(state_[ow() + i]) && std::isfinite(state_[om() + i]);
+      for (int d = 0; d < D; ++d)
+        finite = finite && std::isfinite(state_[i * D + d]) && std::isfinite(state_[op() + i * D + d]);
+      if (!finite) return failure(i, "non-finite state");
+      if (!(state_[ow() + i] > 0)) return failure(i, "non-positive volume");
+      if (!(state_[om() + i] / state_[ow() + i] > 0)) return failure(i, "non-positive density");
+    }
+    return std::nullopt;
+  }
+
+  [[nodiscard]] ParticleCoupling* particle_coupling() override { return this; }
+
+  // ---- ParticleCoupling -------------------------------------------------------------------
+  [[nodiscard]] std::size_t count() const override { return n_; }
+  [[nodiscard]] std::span<const Real> positions() const override { return {state_.data(), n_ * D}; }
+  [[nodiscard]] std::span<const Real> volumes() const override { return {state_.data() + ow(), n_}; }
+  [[nodiscard]] std::span<const Real> smoothing_lengths() const override { return h_all_; }
+  [[nodiscard]] std::span<const Real> densities() const override { return {prho_.data(), n_}; }
+  [[nodiscard]] std::span<const Real> velocities() const override { return {pv_.data(), n_ * D}; }
+  [[nodiscard]] const Kernel& kernel() const override { return *kernel_; }
+
+  void set_overlap(Overlap o) override {
+    if (!o.w_bar.empty() && (o.w_bar.size() != n_ || o.x_bar.size() != n_ * D))
+      throw std::invalid_argument("sph-ale: overlap w_bar/x_bar sizes do not match the particles");
+    const std::size_t ne = o.cells.size();
+    if (o.cells.x.size() != ne * D || o.cells.rho.size() != ne || o.cells.v.size() != ne * D)
+      throw std::invalid_argument("sph-ale: overlap cell arrays have inconsistent sizes");
+    overlap_ = std::move(o);
+    overlap_active_ = !overlap_.w_bar.empty() || ne > 0;
+    if (overlap_active_ || geometry_overlap_) geometry_dirty_ = true;
+  }
+
+  // ---- introspection (tests, diagnostics) ---------------------------------------------
+  [[nodiscard]] Real smoothing_length() const { return h_; }
+  [[nodiscard]] Real support_radius() const { return radius_; }
+  [[nodiscard]] std::size_t pair_count() const { return pairs_.size(); }
+  [[nodiscard]] std::size_t ghost_count() const { return ghosts_.size(); }
+  /// Cell searches run so far (the Verlet list is reused in between).
+  [[nodiscard]] std::size_t searches() const { return searches_; }
+  /// Transport velocities of the particles (n * D), as used by the last rhs.
+  [[nodiscard]] std::span<const Real> transport_velocities() const { return {pv0_.data(), n_ * D}; }
+
+ private:
+  struct Ghost {
+    std::uint32_t parent;  ///< point index (a real particle or an earlier ghost)
+    int face;
+  };
+
+  static std::array<bool, D> periodic_axes(const Context& ctx) {
+    std::array<bool, D> p{};
+    for (int d = 0; d < D; ++d)
+      p[d] = ctx.boundaries[static_cast<std::size_t>(2 * d)].type == BoundaryType::periodic;
+    return p;
+  }
+  static std::array<Real, D> lower_of(const Box& b) {
+    std::array<Real, D> a{};
+    for (int d = 0; d < D; ++d) a[d] = b.lower[d];
+    return a;
+  }
+  static std::array<Real, D> upper_of(const Box& b) {
+    std::array<Real, D> a{};
+    for (int d = 0; d < D; ++d) a[d] = b.upper[d];
+    return a;
+  }
+
+  /// Resize with slack, so that the pair count changing by a few between stages does not
+  /// reallocate inside a step.
+  static void grow(std::vector<Real>& b, std::size_t n) {
+    if (b.capacity() < n) b.reserve(n + n / 8 + 64);
+    b.resize(n);
+  }
+  static Eigen::Map<V> vec(Real* p) { return Eigen::Map<V>(p); }
+  static Eigen::Map<M> mat(Real* p) { return Eigen::Map<M>(p); }
+
+  [[nodiscard]] std::size_t ow() const { return n_ * D; }
+  [[nodiscard]] std::size_t om() const { return n_ * D + n_; }
+  [[nodiscard]] std::size_t op() const { return n_ * D + 2 * n_; }
+  [[nodiscard]] std::size_t n_points() const { return pvol_.size(); }
+
+  [[nodiscard]] Failure failure(std::size_t i, std::string what) const {
+    Failure f;
+    f.what = std::move(what);
+    f.index = i;
+    const Real m = state_[om() + i];
+    f.rho = m / state_[ow() + i];
+    for (int d = 0; d < D; ++d) {
+      f.x[static_cast<std::size_t>(d)] = state_[i * D + d];
+      f.v[static_cast<std::size_t>(d)] = state_[op() + i * D + d] / m;
+    }
+    return f;
+  }
+
+  /// Weight of the flow velocity in v0 near buffered faces: v0 = 0 within one kernel
+  /// support of the face, rising linearly to full weight at two supports. Lagrangian
+  /// particles then never leave through (or open a gap at) an open boundary, and
+  /// prescribed motion never pushes particles through any face; the ALE equations stay
+  /// consistent for any v0 field.
+  [[nodiscard]] Real transport_ramp(const Real* x) const {
+    Real dmin = std::numeric_limits<Real>::infinity();
+    for (int d = 0; d < D; ++d) {
+      if (buffered_[static_cast<std::size_t>(2 * d)]) dmin = std::min(dmin, x[d] - bounds_.lower[d]);
+      if (buffered_[static_cast<std::size_t>(2 * d + 1)]) dmin = std::min(dmin, bounds_.upper[d] - x[d]);
+    }
+    return std::clamp(dmin / radius_ - 1.0, 0.0, 1.0);
+  }
+
+  /// The transport field v0 at a point with flow velocity v (same rule for particles and
+  /// for external points, which are quadrature points of the particles' ALE integrals).
+  void transport_of(const Real* x, const Real* v, Real* v0) const {
+    switch (set_.transport) {
+      case Transport::eulerian:
+        for (int d = 0; d < D; ++d) v0[d] = 0.0;
+        return;
+      case Transport::lagrangian: {
+        const Real a = transport_ramp(x);
+        for (int d = 0; d < D; ++d) v0[d] = a * v[d];
+        return;
+      }
+      case Transport::prescribed: {
+        const Real a = transport_ramp(x);
+        for (int d = 0; d < D; ++d) v0[d] = a * v0_prescribed_[d];
+        return;
+      }
+    }
+  }
+
+  void update_primitives() {
+    prho_.resize(n_);
+    pv_.resize(n_ * D);
+    pv0_.resize(n_ * D);
+    const Real* w = state_.data() + ow();
+    const Real* m = state_.data() + om();
+    const Real* mom = state_.data() + op();
+    for (std::size_t i = 0; i < n_; ++i) prho_[i] = m[i] / w[i];
+    for (std::size_t i = 0; i < n_; ++i)
+      for (int d = 0; d < D; ++d) pv_[i * D + d] = mom[i * D + d] / m[i];
+    switch (set_.transport) {
+      case Transport::eulerian:
+        std::fill(pv0_.begin(), pv0_.end(), 0.0);
+        break;
+      case Transport::lagrangian:
+        for (std::size_t i = 0; i < n_; ++i) {
+          const Real a = transport_ramp(state_.data() + i * D);
+          for (int d = 0; d < D; ++d) pv0_[i * D + d] = a * pv_[i * D + d];
+        }
+        break;
+      case Transport::prescribed:
+        for (std::size_t i = 0; i < n_; ++i) {
+          const Real a = transport_ramp(state_.data() + i * D);
+          for (int d = 0; d < D; ++d) pv0_[i * D + d] = a * v0_prescribed_[d];
+        }
+        break;
+    }
+  }
+
+  // ---- geometry: points, ghosts, pairs, kernel gradients --------------------------------
+  /// Points, ghosts and the pair list with kernel gradients. The cell search runs with
+  /// the radius R (1 + skin) and its candidate pairs (and ghost set) are reused until some
+  /// particle has moved more than skin R / 2 since (Verlet list): every pair closer than R
+  /// now was closer than R (1 + skin) then. Each call filters the candidates at the current
+  /// positions, so the pair list equals that of a fresh search.
+  void build_geometry() {
+    const bool cut = overlap_active_ && !overlap_.w_bar.empty();
+    px_.resize(n_ * D);
+    pvol_.resize(n_);
+    for (std::size_t i = 0; i < n_; ++i) {
+      const bool shifted = cut && overlap_.w_bar[i] > 0;
+      for (int d = 0; d < D; ++d) px_[i * D + d] = shifted ? overlap_.x_bar[i * D + d] : state_[i * D + d];
+      pvol_[i] = cut ? std::max<Real>(0.0, overlap_.w_bar[i]) : state_[ow() + i];
+    }
+    const Real reach = radius_ * (1.0 + skin_);
+    // Coupled geometry (x_bar, cells) changes every stage: no reuse.
+    const bool rebuild = !candidates_valid_ || overlap_active_ || geometry_overlap_ || moved_beyond_skin();
+    if (rebuild) {
+      make_ghosts(reach);
+      n_ext_ = overlap_active_ ? overlap_.cells.size() : 0;
+      for (std::size_t l = 0; l < n_ext_; ++l) {
+        for (int d = 0; d < D; ++d) px_.push_back(overlap_.cells.x[l * D + d]);
+        pvol_.push_back(overlap_.cells.volume[l]);
+      }
+    } else {
+      move_ghosts();
+    }
+    const std::size_t np = n_points();
+    prho_.resize(np);
+    pv_.resize(np * D);
+    pv0_.resize(np * D);
+    for (std::size_t l = 0; l < n_ext_; ++l) {
+      const std::size_t p = n_ + ghosts_.size() + l;
+      prho_[p] = overlap_.cells.rho[l];
+      for (int d = 0; d < D; ++d) pv_[p * D + d] = overlap_.cells.v[l * D + d];
+      transport_of(&px_[p * D], &pv_[p * D], &pv0_[p * D]);
+    }
+    if (rebuild) {
+      search_.build(px_.data(), np, n_, reach, candidates_);
+      ++searches_;
+      x_ref_.assign(px_.begin(), px_.begin() + static_cast<std::ptrdiff_t>(n_ * D));
+      candidates_valid_ = !overlap_active_;
+    }
+    filter_candidates();
+
+    const std::size_t npair = pairs_.size();
+    grow(g_, npair);
+    kernel_->evaluate(D, h_, npair, pairs_.r.data(), nullptr, g_.data());
+    // Stored as g = -dW/dr >= 0 and unit normals n = (x_j - x_i)/r, so gradW_ij = g n.
+    for (std::size_t k = 0; k < npair; ++k) {
+      g_[k] = -g_[k];
+      const Real inv = 1.0 / pairs_.r[k];
+      for (int d = 0; d < D; ++d) pairs_.dx[k * D + d] *= inv;
+    }
+    if (set_.renormalise) renormalisation();
+    geometry_dirty_ = false;
+    geometry_overlap_ = overlap_active_;
+  }
+
+  [[nodiscard]] bool moved_beyond_skin() const {
+    const Real limit2 = 0.25 * skin_ * skin_ * radius_ * radius_;
+    for (std::size_t i = 0; i < n_; ++i) {
+      Real r2 = 0;
+      for (int d = 0; d < D; ++d) {
+        Real e = px_[i * D + d] - x_ref_[i * D + d];
+        if (periodic_[d]) {
+          const Real len = bounds_.upper[d] - bounds_.lower[d];
+          e -= len * std::round(e / len);
+        }
+        r2 += e * e;
+      }
+      if (!(r2 <= limit2)) return true;  // NaN too
+    }
+    return false;
+  }
+
+  /// Pairs of the candidate list closer than R at the current positions (minimum image).
+  void filter_candidates() {
+    pairs_.clear();
+    const Real r2max = radius_ * radius_;
+    std::array<Real, D> period{};
+    for (int d = 0; d < D; ++d) period[d] = bounds_.upper[d] - bounds_.lower[d];
+    for (std::size_t k = 0; k < candidates_.size(); ++k) {
+      const std::size_t a = candidates_.i[k], b = candidates_.j[k];
+      std::array<Real, D> e;
+      Real r2 = 0;
+      for (int d = 0; d < D; ++d) {
+        e[d] = px_[b * D + d] - px_[a * D + d];
+        if (periodic_[d]) e[d] -= period[d] * std::round(e[d] / period[d]);
+        r2 += e[d] * e[d];
+      }
+      if (!(r2 < r2max && r2 > 0)) continue;
+      pairs_.i.push_back(candidates_.i[k]);
+      pairs_.j.push_back(candidates_.j[k]);
+      for (int d = 0; d < D; ++d) pairs_.dx.push_back(e[d]);
+      pairs_.r.push_back(std::sqrt(r2));
+    }
+  }
+
+  /// Ghosts mirrored across each non-periodic face from every point (real or an earlier
+  /// axis' ghost, which gives edge and corner ghosts) within `reach` of the face.
+  void make_ghosts(Real reach) {
+    ghosts_.clear();
+    for (int d = 0; d < D; ++d) {
+      if (periodic_[d]) continue;
+      const std::size_t candidates = n_ + ghosts_.size();
+      for (int side = 0; side < 2; ++side) {
+        const int face = 2 * d + side;
+        const Real plane = side ? bounds_.upper[d] : bounds_.lower[d];
+        for (std::size_t p = 0; p < candidates; ++p) {
+          const Real xd = px_[p * D + d];
+          const Real dist = side ? plane - xd : xd - plane;
+          if (dist < 0 || dist >= reach) continue;
+          ghosts_.push_back({static_cast<std::uint32_t>(p), face});
+          px_.resize(px_.size() + D);
+          pvol_.push_back(0.0);
+          place_ghost(ghosts_.size() - 1);
+        }
+      }
+    }
+  }
+
+  /// Position and volume of ghost gi from its parent (which comes before it).
+  void place_ghost(std::size_t gi) {
+    const Ghost& gh = ghosts_[gi];
+    const std::size_t p = gh.parent, q = n_ + gi;
+    const int d = gh.face / 2;
+    const Real plane = gh.face % 2 ? bounds_.upper[d] : bounds_.lower[d];
+    for (int e = 0; e < D; ++e) px_[q * D + e] = px_[p * D + e];
+    px_[q * D + d] = 2.0 * plane - px_[p * D + d];
+    pvol_[q] = pvol_[p];
+  }
+
+  /// Same ghost set as at the last rebuild, following the parents.
+  void move_ghosts() {
+    px_.resize((n_ + ghosts_.size()) * D);
+    pvol_.resize(n_ + ghosts_.size());
+    for (std::size_t gi = 0; gi < ghosts_.size(); ++gi) place_ghost(gi);
+  }
+
+  /// L_i = [sum_j vol_j gradW_ij (x) (x_j - x_i)]^-1 (exact gradients of linear fields).
+  void renormalisation() {
+    const std::size_t np = n_points();
+    lmat_.assign(np * D * D, 0.0);
+    for (std::size_t k = 0; k < pairs_.size(); ++k) {
+      const std::size_t i = pairs_.i[k], j = pairs_.j[k];
+      const Eigen::Map<const V> n(&pairs_.dx[k * D]);
+      const M nn = (g_[k] * pairs_.r[k]) * (n * n.transpose());
+      mat(&lmat_[i * D * D]) += pvol_[j] * nn;
+      if (j < n_) Eigen::Map<M>(&lmat_[j * D * D]) += pvol_[i] * nn;
+    }
+    for (std::size_t i = 0; i < n_; ++i) {
+      Eigen::Map<M> a(&lmat_[i * D * D]);
+      const Real det = a.determinant();
+      Real scale = 0;
+      for (int d = 0; d < D; ++d) scale = std::max(scale, std::abs(a(d, d)));
+      // A particle with too few neighbours keeps the plain gradient.
+      if (!(std::abs(det) > 1e-6 * std::pow(scale, D))) {
+        a.setIdentity();
+      } else {
+        const M inv = a.inverse();
+        a = 0.5 * (inv + inv.transpose());  // exactly symmetric
+      }
+    }
+    for (std::size_t gi = 0; gi < ghosts_.size(); ++gi) {
+      const Ghost& gh = ghosts_[gi];
+      const int d = gh.face / 2;
+      M l = Eigen::Map<const M>(&lmat_[gh.parent * D * D]);
+      l.row(d) *= -1.0;
+      l.col(d) *= -1.0;
+      mat(&lmat_[(n_ + gi) * D * D]) = l;
+    }
+    for (std::size_t l = 0; l < n_ext_; ++l) mat(&lmat_[(n_ + ghosts_.size() + l) * D * D]).setIdentity();
+  }
+
+  // ---- per right-hand side ----------------------------------------------------------------
+  void ghost_states(Real t) {
+    for (std::size_t gi = 0; gi < ghosts_.size(); ++gi) {
+      const Ghost& gh = ghosts_[gi];
+      const std::size_t p = gh.parent, q = n_ + gi;
+      const int d = gh.face / 2;
+      Real rho_g = 0, un_g = 0;
+      ghost_state(bc_[static_cast<std::size_t>(gh.face)], gh.face, eos_, t, prho_[p], pv_[p * D + d], rho_g,
+                  un_g);
+      prho_[q] = rho_g;
+      for (int e = 0; e < D; ++e) {
+        pv_[q * D + e] = pv_[p * D + e];
+        pv0_[q * D + e] = pv0_[p * D + e];
+      }
+      pv_[q * D + d] = un_g;
+      pv0_[q * D + d] = -pv0_[p * D + d];  // the mirror image moves mirrored
+    }
+  }
+
+  /// MUSCL gradients of rho and v: sum_j vol_j (Phi_j - Phi_i) gradW_ij (times L_i when
+  /// renormalised). Ghost gradients are the mirror images of their parents' (zero for
+  /// inlet/outlet ghosts, whose state is imposed), external points have none.
+  void gradients() {
+    const std::size_t np = n_points();
+    grho_.assign(np * D, 0.0);
+    gvel_.assign(np * D * D, 0.0);
+    for (std::size_t k = 0; k < pairs_.size(); ++k) {
+      const std::size_t i = pairs_.i[k], j = pairs_.j[k];
+      const V gw = g_[k] * Eigen::Map<const V>(&pairs_.dx[k * D]);
+      const Real drho = prho_[j] - prho_[i];
+      const V dv = Eigen::Map<const V>(&pv_[j * D]) - Eigen::Map<const V>(&pv_[i * D]);
+      const M dg = dv * gw.transpose();  // (a, b) = dv_a gradW_b
+      vec(&grho_[i * D]) += (pvol_[j] * drho) * gw;
+      mat(&gvel_[i * D * D]) += pvol_[j] * dg;
+      if (j < n_) {
+        vec(&grho_[j * D]) += (pvol_[i] * drho) * gw;
+        mat(&gvel_[j * D * D]) += pvol_[i] * dg;
+      }
+    }
+    if (set_.renormalise) {
+      for (std::size_t i = 0; i < n_; ++i) {
+        const Eigen::Map<const M> l(&lmat_[i * D * D]);
+        Eigen::Map<V> gr(&grho_[i * D]);
+        const V gr_new = l * gr;
+        gr = gr_new;
+        Eigen::Map<M> gv(&gvel_[i * D * D]);
+        const M gv_new = gv * l.transpose();
+        gv = gv_new;
+      }
+    }
+    for (std::size_t gi = 0; gi < ghosts_.size(); ++gi) {
+      const Ghost& gh = ghosts_[gi];
+      const std::size_t p = gh.parent, q = n_ + gi;
+      const int d = gh.face / 2;
+      const BoundaryType type = bc_[static_cast<std::size_t>(gh.face)].type;
+      Eigen::Map<V> gr(&grho_[q * D]);
+      Eigen::Map<M> gv(&gvel_[q * D * D]);
+      if (type == BoundaryType::inlet || type == BoundaryType::outlet) {
+        gr.setZero();
+        gv.setZero();
+        continue;
+      }
+      // rho_g(x) = rho_p(Mx); v_g(x) = S v_p(Mx), S flips v_d at walls only.
+      gr = Eigen::Map<const V>(&grho_[p * D]);
+      gr[d] = -gr[d];
+      gv = Eigen::Map<const M>(&gvel_[p * D * D]);
+      gv.col(d) *= -1.0;
+      if (type == BoundaryType::wall) gv.row(d) *= -1.0;
+    }
+  }
+
+  template <Limiter L>
+  static Real lim(Real a, Real b) {
+    if constexpr (L == Limiter::minmod) return minmod(a, b);
+    if constexpr (L == Limiter::van_leer) return van_leer(a, b);
+    if constexpr (L == Limiter::superbee) return superbee(a, b);
+    if constexpr (L == Limiter::unlimited) return a;
+    return 0.0;
+  }
+
+  /// Left (i) and right (j) states reconstructed to the pair midpoint, normal velocities,
+  /// and the interface velocity s = v0_ij . n, for every pair.
+  template <Limiter L>
+  void fill_batch() {
+    const std::size_t np = pairs_.size();
+    for (auto* b : {&rl_, &ul_, &rr_, &ur_, &s_, &mf_, &pf_}) grow(*b, np);
+    if constexpr (D > 1) {
+      grow(vl_, np * D);
+      grow(vr_, np * D);
+    }
+    for (std::size_t k = 0; k < np; ++k) {
+      const std::size_t i = pairs_.i[k], j = pairs_.j[k];
+      const Eigen::Map<const V> n(&pairs_.dx[k * D]);
+      const Eigen::Map<const V> vi(&pv_[i * D]), vj(&pv_[j * D]);
+      Real rho_l = prho_[i], rho_r = prho_[j];
+      V v_l = vi, v_r = vj;
+      if constexpr (L != Limiter::none) {
+        const V dxv = pairs_.r[k] * n;
+        const Real drho = rho_r - rho_l;
+        rho_l += 0.5 * lim<L>(Eigen::Map<const V>(&grho_[i * D]).dot(dxv), drho);
+        rho_r -= 0.5 * lim<L>(Eigen::Map<const V>(&grho_[j * D]).dot(dxv), drho);
+        const Eigen::Map<const M> gi(&gvel_[i * D * D]), gj(&gvel_[j * D * D]);
+        const V ai = gi * dxv, aj = gj * dxv;
+        for (int a = 0; a < D; ++a) {
+          const Real dva = vj[a] - vi[a];
+          v_l[a] += 0.5 * lim<L>(ai[a], dva);
+          v_r[a] -= 0.5 * lim<L>(aj[a], dva);
+        }
+      }
+      rl_[k] = rho_l;
+      rr_[k] = rho_r;
+      ul_[k] = v_l.dot(n);
+      ur_[k] = v_r.dot(n);
+      s_[k] = 0.5 * (Eigen::Map<const V>(&pv0_[i * D]) + Eigen::Map<const V>(&pv0_[j * D])).dot(n);
+      if constexpr (D > 1) {
+        vec(&vl_[k * D]) = v_l;
+        vec(&vr_[k * D]) = v_r;
+      }
+    }
+  }
+
+  /// d(w Phi)_i/dt = -w_i sum_j vol_j 2 F_ij . gradW_ij; dw_i/dt = w_i sum_j vol_j
+  /// (v0_j - v0_i) . gradW_ij; dx_i/dt = v0_i; gravity m_i g. With renormalisation
+  /// gradW_ij -> (L_i + L_j)/2 gradW_ij (antisymmetric, so still conservative); the
+  /// Riemann flux acts along n, so only the component n . gradW enters the fluxes.
+  template <bool Renorm>
+  void scatter(std::span<Real> dudt) {
+    std::fill(dudt.begin(), dudt.end(), 0.0);
+    Real* dx = dudt.data();
+    Real* dw = dudt.data() + ow();
+    Real* dm = dudt.data() + om();
+    Real* dp = dudt.data() + op();
+    const Real* w = state_.data() + ow();
+    const std::size_t n_solid = n_ + ghosts_.size();
+    for (std::size_t i = 0; i < n_ * D; ++i) dx[i] = pv0_[i];
+    for (std::size_t k = 0; k < pairs_.size(); ++k) {
+      const std::size_t i = pairs_.i[k], j = pairs_.j[k];
+      const Eigen::Map<const V> n(&pairs_.dx[k * D]);
+      V gw = g_[k] * n;
+      Real gn = g_[k];
+      if constexpr (Renorm) {
+        const Eigen::Map<const M> li(&lmat_[i * D * D]);
+        const M lsum = j < n_solid ? M(li + Eigen::Map<const M>(&lmat_[j * D * D])) : M(2.0 * li);
+        gw = 0.5 * (lsum * gw);
+        gn = n.dot(gw);
+      }
+      const Real mf = mf_[k];
+      const Real fm = 2.0 * gn * mf;
+      V fp = (2.0 * gn * pf_[k]) * n;
+      if constexpr (D > 1) {
+        // Tangential velocity upwinded with the sign of the mass flux.
+        const V up = mf >= 0 ? V(Eigen::Map<const V>(&vl_[k * D])) : V(Eigen::Map<const V>(&vr_[k * D]));
+        const V vt = up - up.dot(n) * n;
+        fp += (2.0 * gn * mf) * vt;
+      }
+      const Real tv = (Eigen::Map<const V>(&pv0_[j * D]) - Eigen::Map<const V>(&pv0_[i * D])).dot(gw);
+      const Real ai = w[i] * pvol_[j];
+      dm[i] -= ai * fm;
+      dw[i] += ai * tv;
+      vec(dp + i * D) -= ai * fp;
+      if (j < n_) {
+        const Real aj = w[j] * pvol_[i];
+        dm[j] += aj * fm;
+        dw[j] += aj * tv;
+        vec(dp + j * D) += aj * fp;
+      }
+    }
+    const Real* m = state_.data() + om();
+    for (std::size_t i = 0; i < n_; ++i) Eigen::Map<V>(dp + i * D) += m[i] * gravity_;
+  }
+
+  Settings set_;
+  Tait eos_;
+  Box bounds_;
+  std::array<BoundarySpec, 2 * D> bc_{};
+  std::array<bool, D> periodic_{};
+  std::array<bool, 2 * D> buffered_{};
+  V gravity_ = V::Zero();
+  V v0_prescribed_ = V::Zero();
+  std::shared_ptr<const Kernel> kernel_;
+  std::shared_ptr<const RiemannSolver> riemann_;
+  NeighbourSearch<D> search_;
+
+  std::size_t n_ = 0;
+  Real h_ = 0, radius_ = 0, skin_ = 0;
+  std::vector<Real> state_;
+  std::vector<Real> h_all_;
+
+  // Points: real [0, n), ghosts, external. Position and volume are the effective ones
+  // (x_bar, w_bar) when an overlap is set.
+  std::vector<Real> px_, pvol_, prho_, pv_, pv0_;
+  std::vector<Real> grho_, gvel_, lmat_;
+  std::vector<Ghost> ghosts_;
+  std::size_t n_ext_ = 0;
+
+  PairList<D> candidates_;   // within R (1 + skin) at the last rebuild
+  std::vector<Real> x_ref_;  // real particles' positions at the last rebuild
+  bool candidates_valid_ = false;
+  std::size_t searches_ = 0;
+  PairList<D> pairs_;  // within R; dx holds unit normals after build_geometry()
+  std::vector<Real> g_;
+  std::vector<Real> rl_, ul_, rr_, ur_, s_, mf_, pf_, vl_, vr_;
+
+  Overlap overlap_;
+  bool overlap_active_ = false;
+  bool geometry_overlap_ = false;
+  bool geometry_dirty_ = true;
+};
+
+}  // namespace pelton::sph

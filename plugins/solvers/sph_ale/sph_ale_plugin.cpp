@@ -1,0 +1,120 @@
+// Registration of the `sph-ale` solver: schema (the documentation), cross-parameter checks
+// and the factory, which dispatches on the scene dimension.
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "pelton/plugin.hpp"
+#include "sph_ale.hpp"
+
+namespace {
+
+using pelton::Real;
+using pelton::sph::Settings;
+using pelton::sph::Transport;
+
+pelton::Schema sph_schema() {
+  pelton::Schema s;
+  s.integer("particles",
+            "particles along x on the global domain (spacing dx = length_x / particles); in 2D/3D "
+            "the other axes get round(length/dx) particles (at least 1), spaced to fill the box; "
+            "particles start at lattice-cell centres with volume = product of the spacings")
+      .require()
+      .at_least(2);
+  s.choice("transport", {"lagrangian", "eulerian", "prescribed"},
+           "transport field v0: lagrangian v0 = v, eulerian v0 = 0, prescribed v0 = "
+           "transport_velocity. Near inlet/outlet/transmissive faces (lagrangian) and near every "
+           "non-periodic face (prescribed) v0 is blended to 0: zero within one kernel support of "
+           "the face, full at two supports, so particles never leave the domain")
+      .def(std::string("lagrangian"));
+  s.reals("transport_velocity",
+          "constant transport velocity v0 (m/s, one entry per dimension); required with "
+          "transport = \"prescribed\", ignored otherwise")
+      .length(1, 3);
+  s.component("kernel", pelton::Category::kernel, "wendland-c2",
+              "smoothing kernel; h = kernel.h_over_dx * dx (dx: initial spacing along x)");
+  s.component("riemann", pelton::Category::riemann, "linearized",
+              "Riemann solver of the moving pair problems (interface velocity v0_ij . n)");
+  s.choice("limiter", {"none", "minmod", "van-leer", "superbee", "unlimited"},
+           "slope limiter of the MUSCL reconstruction of primitive (rho, v) to the pair midpoint; "
+           "none = first order, unlimited = central slopes (smooth problems only)")
+      .def(std::string("minmod"));
+  s.boolean("renormalise",
+            "renormalised kernel gradients (L_i = [sum_j w_j gradW_ij (x) (x_j - x_i)]^-1): exact "
+            "gradients of linear fields, removes the kernel-moment error M1 != 1; fluxes use the "
+            "antisymmetric (L_i + L_j)/2 gradW_ij, so conservation is kept")
+      .def(false);
+  return s;
+}
+
+Settings settings_of(const pelton::Params& p) {
+  Settings s;
+  s.particles = p.integer("particles");
+  const std::string t = p.string("transport");
+  s.transport = t == "eulerian"     ? Transport::eulerian
+                : t == "prescribed" ? Transport::prescribed
+                                    : Transport::lagrangian;
+  if (p.has("transport_velocity")) {
+    const auto v = p.reals("transport_velocity");
+    for (std::size_t d = 0; d < v.size() && d < 3; ++d) s.transport_velocity[d] = v[d];
+  }
+  const pelton::Params k = p.sub("kernel");
+  // Every kernel plugin of the project declares h_over_dx; 2.0 for one that does not.
+  s.h_over_dx = k.has("h_over_dx") ? k.real("h_over_dx") : 2.0;
+  s.limiter = pelton::limiter_from_string(p.string("limiter")).value_or(pelton::Limiter::minmod);
+  s.renormalise = p.boolean("renormalise");
+  return s;
+}
+
+std::size_t velocity_entries(const pelton::Params& p) {
+  return p.has("transport_velocity") ? p.reals("transport_velocity").size() : 0;
+}
+
+void check_sph(const pelton::Params& p, const pelton::Context& ctx, std::vector<pelton::Diagnostic>& out) {
+  // The support radius is only known once the kernel exists; the common value 2 (every
+  // kernel but the quintic spline) is assumed here and the factory checks it exactly.
+  Real support = 2.0;
+  if (ctx.create) {
+    try {
+      support = ctx.make<pelton::Kernel>(p.sub("kernel"))->support();
+    } catch (const std::exception&) {
+      // The kernel's own validation reports its problems.
+    }
+  }
+  if (auto e = pelton::sph::validate(settings_of(p), ctx, support, velocity_entries(p)))
+    out.push_back(p.diag(e->first, e->second));
+}
+
+template <int D>
+std::shared_ptr<pelton::Domain> make(const Settings& s, const pelton::Context& ctx,
+                                     std::shared_ptr<const pelton::Kernel> k,
+                                     std::shared_ptr<const pelton::RiemannSolver> r) {
+  return std::make_shared<pelton::sph::SphAle<D>>(s, ctx, std::move(k), std::move(r));
+}
+
+std::shared_ptr<pelton::Domain> make_sph(const pelton::Params& p, const pelton::Context& ctx) {
+  const Settings s = settings_of(p);
+  auto kernel = ctx.make<pelton::Kernel>(p.sub("kernel"));
+  auto riemann = ctx.make<pelton::RiemannSolver>(p.sub("riemann"));
+  if (auto e = pelton::sph::validate(s, ctx, kernel->support(), velocity_entries(p)))
+    p.fail(e->first, e->second);
+  switch (ctx.dim) {
+    case 1:
+      return make<1>(s, ctx, kernel, riemann);
+    case 2:
+      return make<2>(s, ctx, kernel, riemann);
+    case 3:
+      return make<3>(s, ctx, kernel, riemann);
+    default:
+      p.fail("particles", "dimension must be 1, 2 or 3");
+  }
+}
+
+void register_sph(pelton::Host& host) {
+  host.add<pelton::Domain>("sph-ale", "SPH-ALE particles (Vila 1999), MUSCL + Riemann pair fluxes, 1D/2D/3D",
+                           sph_schema(), make_sph, check_sph);
+}
+
+}  // namespace
+
+PELTON_PLUGIN(PELTON_PLUGIN_NAME, "0.1.0", register_sph)

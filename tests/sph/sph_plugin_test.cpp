@@ -1,0 +1,270 @@
+// The `sph-ale` solver plugin through the whole stack: registry, schema, scene validation
+// (positioned errors), Simulation runs of the shipped scenes with the real kernel and
+// Riemann plugins.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "pelton/registry.hpp"
+#include "pelton/scene.hpp"
+#include "pelton/simulation.hpp"
+
+namespace {
+
+using pelton::Real;
+
+constexpr Real kRhoStar = 1052.3324349;  // NUMERICS.md section 4
+
+std::string read_scene(const std::string& name) {
+  std::ifstream in(std::string(PELTON_SOURCE_DIR) + "/share/scenes/" + name);
+  EXPECT_TRUE(in) << name;
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+std::vector<std::string> diagnostics(const std::string& text, pelton::Registry& reg) {
+  try {
+    (void)pelton::Scene::parse(text, "test.toml", {}, reg);
+  } catch (const pelton::SceneError& e) {
+    std::vector<std::string> out;
+    for (const auto& d : e.diagnostics()) out.push_back(d.str());
+    return out;
+  }
+  return {};
+}
+
+const char* kBase = R"(
+[run]
+end_time = 1.0e-5
+[boundary]
+xmin = "transmissive"
+xmax = "transmissive"
+[initial]
+type = "riemann"
+x0 = 0.5
+left = { rho = 1100.0 }
+right = { rho = 1000.0 }
+)";
+
+class SphPlugin : public ::testing::Test {
+ protected:
+  pelton::RunResult run(const std::string& text, const std::vector<pelton::Override>& sets,
+                        std::vector<std::pair<std::string, pelton::Samples>>* samples = nullptr) {
+    const auto scene = pelton::Scene::parse(text, "test.toml", sets, reg_);
+    pelton::Simulation sim(scene, reg_);
+    auto r = sim.run({.output_dir = {}, .progress = false, .write_files = false});
+    if (samples) *samples = sim.samples();
+    return r;
+  }
+  pelton::Registry reg_{{PELTON_TEST_PLUGIN_DIR}};
+};
+
+TEST_F(SphPlugin, SchemaDocumentsEveryParameterWithItsDefault) {
+  ASSERT_TRUE(reg_.provides(pelton::Category::solver, "sph-ale"));
+  const auto& info = reg_.info(pelton::Category::solver, "sph-ale");
+  EXPECT_FALSE(info.doc.empty());
+  EXPECT_TRUE(info.check);
+  for (const char* key :
+       {"particles", "transport", "transport_velocity", "kernel", "riemann", "limiter", "renormalise"}) {
+    const auto* spec = info.schema.find(key);
+    ASSERT_NE(spec, nullptr) << key;
+    EXPECT_GT(spec->doc.size(), 30u) << key;
+  }
+  EXPECT_TRUE(info.schema.find("particles")->required);
+  EXPECT_EQ(info.schema.find("kernel")->default_type, "wendland-c2");
+  EXPECT_EQ(info.schema.find("riemann")->default_type, "linearized");
+  EXPECT_EQ(std::get<std::string>(*info.schema.find("transport")->default_value), "lagrangian");
+  EXPECT_EQ(std::get<std::string>(*info.schema.find("limiter")->default_value), "minmod");
+  EXPECT_EQ(std::get<bool>(*info.schema.find("renormalise")->default_value), false);
+}
+
+TEST_F(SphPlugin, ValidSceneHasNoDiagnostics) {
+  const auto d =
+      diagnostics(std::string(kBase) + "[domains.sph]\nsolver = \"sph-ale\"\nparticles = 10\n", reg_);
+  EXPECT_TRUE(d.empty()) << (d.empty() ? "" : d.front());
+}
+
+struct BadCase {
+  const char* name;
+  const char* domain;    ///< body of [domains.sph] (after solver = "sph-ale")
+  const char* position;  ///< expected "test.toml:LINE:COL"
+  const char* message;   ///< expected part of the message
+};
+
+class SphBadParams : public SphPlugin, public ::testing::WithParamInterface<BadCase> {};
+
+TEST_P(SphBadParams, AreReportedAtTheirPosition) {
+  const auto& c = GetParam();
+  // kBase: 11 lines; [domains.sph] is line 12, solver line 13, the body from line 14.
+  const std::string text = std::string(kBase) + "[domains.sph]\nsolver = \"sph-ale\"\n" + c.domain + "\n";
+  const auto d = diagnostics(text, reg_);
+  ASSERT_FALSE(d.empty()) << c.name << ": no error";
+  bool found = false;
+  for (const auto& s : d)
+    found |= s.find(c.position) != std::string::npos && s.find(c.message) != std::string::npos;
+  EXPECT_TRUE(found) << c.name << ": got '" << d.front() << "'";
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Cases, SphBadParams,
+    ::testing::Values(
+        BadCase{"MissingParticles", "limiter = \"minmod\"", "test.toml:12:1", "domains.sph.particles"},
+        BadCase{"OneParticle", "particles = 1", "test.toml:14:13", "domains.sph.particles"},
+        BadCase{"MisspeltTransport", "particles = 10\ntransport = \"lagrangain\"", "test.toml:15:13",
+                "did you mean 'lagrangian'?"},
+        BadCase{"MisspeltLimiter", "particles = 10\nlimiter = \"vanleer\"", "test.toml:15:11",
+                "did you mean 'van-leer'?"},
+        BadCase{"PrescribedWithoutVelocity", "particles = 10\ntransport = \"prescribed\"", "test.toml:15:13",
+                "needs transport_velocity"},
+        BadCase{"VelocityOfWrongDimension",
+                "particles = 10\ntransport = \"prescribed\"\ntransport_velocity = [1.0, 2.0]",
+                "test.toml:16:22", "one entry per dimension (1), got 2"},
+        BadCase{"VelocityWithoutPrescribed", "particles = 10\ntransport_velocity = [1.0]", "test.toml:15:22",
+                "only used with transport = \"prescribed\""},
+        BadCase{"KernelSmoothingLengthOutOfRange",
+                "particles = 10\nkernel = { type = \"wendland-c2\", h_over_dx = 0.5 }", "test.toml:15",
+                "h_over_dx"},
+        BadCase{"UnknownRiemann", "particles = 10\nriemann = \"nonesuch\"", "test.toml:15:11", "nonesuch"},
+        BadCase{"UnknownKey", "particles = 10\nparticle = 3", "test.toml:15:1", "domains.sph.particle"}),
+    [](const ::testing::TestParamInfo<BadCase>& i) { return std::string(i.param.name); });
+
+TEST_F(SphPlugin, PeriodicDomainShorterThanThreeSupportsIsRefusedAtParticles) {
+  const std::string text = R"([run]
+end_time = 1.0e-5
+[boundary]
+xmin = "periodic"
+xmax = "periodic"
+[initial]
+type = "uniform"
+[domains.sph]
+solver = "sph-ale"
+particles = 10
+)";
+  const auto d = diagnostics(text, reg_);
+  ASSERT_FALSE(d.empty());
+  EXPECT_NE(d.front().find("test.toml:10:13"), std::string::npos) << d.front();
+  EXPECT_NE(d.front().find("shorter than 3 kernel supports"), std::string::npos) << d.front();
+  EXPECT_TRUE(diagnostics(text + "kernel = { type = \"wendland-c2\", h_over_dx = 1.6 }\n", reg_).empty());
+}
+
+// ---- runs ------------------------------------------------------------------------------
+
+TEST_F(SphPlugin, ShippedShockTubeSceneRunsAndConservesMass) {
+  const auto r = run(read_scene("shock_tube_sph.toml"), {});
+  ASSERT_EQ(r.exit_code, 0) << (r.failure ? r.failure->failure.what : "");
+  ASSERT_TRUE(r.err_rho);
+  EXPECT_EQ(r.points, 1000u);
+  EXPECT_LT(r.err_rho->L1, 0.3);  // measured 0.199 (linearized)
+  EXPECT_GT(r.err_rho->L1, 0.01);
+  EXPECT_LT(std::abs(r.mass_drift), 1e-13);
+}
+
+TEST_F(SphPlugin, ShockTubeConvergesWithEveryShippedPairSolver) {
+  // t = 2e-4 as in the seed; the star plateau must be within 0.1 % of rho*.
+  const std::string scene = read_scene("shock_tube_sph.toml");
+  for (const char* solver : {"linearized", "exact"}) {
+    std::vector<Real> l1;
+    for (int n : {250, 500, 1000}) {
+      std::vector<std::pair<std::string, pelton::Samples>> s;
+      const auto r = run(scene,
+                         {{"run.end_time", "2.0e-4"},
+                          {"domains.sph.particles", std::to_string(n)},
+                          {"domains.sph.riemann.type", std::string("\"") + solver + "\""}},
+                         &s);
+      ASSERT_EQ(r.exit_code, 0) << solver << " " << n;
+      l1.push_back(r.err_rho->L1);
+      if (n == 1000) {
+        Real dev = 0;
+        const auto& smp = s.front().second;
+        for (std::size_t i = 0; i < smp.size(); ++i)
+          if (smp.x[i] > 0.3 && smp.x[i] < 0.7)
+            dev = std::max(dev, std::abs(smp.rho[i] - kRhoStar) / kRhoStar);
+        EXPECT_LT(dev, 1e-3) << solver;
+      }
+    }
+    EXPECT_GT(std::log2(l1[0] / l1[2]) / 2.0, 0.8) << solver << ": " << l1[0] << " " << l1[1] << " " << l1[2];
+  }
+}
+
+TEST_F(SphPlugin, LagrangianParticlesCrossTheFvRegionOfTheCoupledShockTube) {
+  // Particles move at u* = 80 m/s through the fixed FV region [0.48, 0.52]. External
+  // points (cells) take the particles' transport rule (v0 = v); with v0 = 0 instead the
+  // particles next to the region see a spurious transport divergence: measured L1(rho)
+  // 5.04 and mass drift 2e-2, against 0.457 and 8.5e-5 (SPH alone: 0.335).
+  const auto r = run(read_scene("shock_tube_coupled.toml"), {{"run.end_time", "2.0e-4"}});
+  ASSERT_EQ(r.exit_code, 0) << (r.failure ? r.failure->failure.what : "");
+  ASSERT_TRUE(r.err_rho);
+  EXPECT_LT(r.err_rho->L1, 0.6);
+  EXPECT_LT(std::abs(r.mass_drift), 1e-3);
+}
+
+TEST_F(SphPlugin, AcousticWaveSceneConvergesAtSecondOrder) {
+  const std::string scene = read_scene("acoustic_wave_sph.toml");
+  std::vector<Real> l1;
+  for (int n : {100, 200, 400}) {
+    const auto r = run(scene, {{"domains.sph.particles", std::to_string(n)}});
+    ASSERT_EQ(r.exit_code, 0);
+    ASSERT_TRUE(r.err_rho);
+    EXPECT_LT(std::abs(r.mass_drift), 1e-13);
+    l1.push_back(r.err_rho->L1);
+  }
+  EXPECT_GT(std::log2(l1[0] / l1[1]), 1.8) << l1[0] << " " << l1[1];
+  EXPECT_GT(std::log2(l1[1] / l1[2]), 1.8) << l1[1] << " " << l1[2];
+}
+
+TEST_F(SphPlugin, VacuumStopsTheRunWithTheParticle) {
+  std::string text = kBase;
+  text.replace(text.find("left = { rho = 1100.0 }"), 23, "left = { rho = 1000.0, u = -3000.0 }");
+  text.replace(text.find("right = { rho = 1000.0 }"), 24, "right = { rho = 1000.0, u = 3000.0 }");
+  text += "[domains.sph]\nsolver = \"sph-ale\"\nparticles = 100\nriemann = \"exact\"\n";
+  const auto r = run(text, {});
+  EXPECT_EQ(r.exit_code, 3);
+  ASSERT_TRUE(r.failure);
+  EXPECT_EQ(r.failure->domain, "sph");
+  EXPECT_EQ(r.failure->failure.what, "vacuum in Riemann problem");
+  EXPECT_NEAR(r.failure->failure.x[0], 0.5, 0.05);
+}
+
+TEST_F(SphPlugin, TwoDimensionalChannelRunsThroughTheStack) {
+  // Shock tube along x in a channel periodic in y: the 1D reference holds, mass is kept.
+  const std::string text = R"([run]
+end_time = 5.0e-5
+dimension = 2
+[geometry]
+lower = [0.0, 0.0]
+upper = [1.0, 0.1]
+[boundary]
+xmin = "transmissive"
+xmax = "transmissive"
+ymin = "periodic"
+ymax = "periodic"
+[initial]
+type = "riemann"
+x0 = 0.5
+left = { rho = 1100.0 }
+right = { rho = 1000.0 }
+[domains.sph]
+solver = "sph-ale"
+particles = 150
+renormalise = true
+)";
+  std::vector<std::pair<std::string, pelton::Samples>> s;
+  const auto r = run(text, {}, &s);
+  ASSERT_EQ(r.exit_code, 0) << (r.failure ? r.failure->failure.what : "");
+  EXPECT_EQ(r.points, 150u * 15u);
+  EXPECT_LT(std::abs(r.mass_drift), 1e-13);
+  ASSERT_TRUE(r.err_rho);
+  EXPECT_LT(r.err_rho->L1, 1.5);
+  // No transverse motion develops.
+  Real vy = 0;
+  const auto& smp = s.front().second;
+  for (std::size_t i = 0; i < smp.size(); ++i) vy = std::max(vy, std::abs(smp.v[2 * i + 1]));
+  EXPECT_LT(vy, 1e-8);
+}
+
+}  // namespace
