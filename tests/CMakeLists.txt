@@ -14,8 +14,12 @@ function(pelton_add_test name)
     PELTON_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
     PELTON_BINARY="$<TARGET_FILE:pelton>")
   pelton_target_warnings(${name})
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${ARG_LABELS}"
-                       ENVIRONMENT "PELTON_PLUGIN_PATH=")
+  # Tests see only the in-tree plugins, whatever the developer's PELTON_PLUGIN_PATH.
+  set(props ENVIRONMENT "PELTON_PLUGIN_PATH=")
+  if(ARG_LABELS)
+    list(APPEND props LABELS "${ARG_LABELS}")
+  endif()
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ${props})
   add_dependencies(${name} pelton pelton_all_plugins)
 endfunction()
 
