@@ -5,7 +5,7 @@
 BUILD ?= build
 BUILD_SAN ?= build-sanitize
 JOBS ?= $(shell nproc)
-PELTON = $(BUILD)/bin/pelton
+PELTON = $(BUILD)/bin/pelton --log-level warn
 RESULTS ?= results
 PYTHON ?= /usr/bin/python3
 
@@ -24,10 +24,11 @@ run: build
 	$(PELTON) run share/scenes/shock_tube_coupled.toml --output $(RESULTS)/shock_tube_coupled
 	$(PELTON) run share/scenes/shock_tube_sph.toml --output $(RESULTS)/shock_tube_sph_1000
 	$(PELTON) run share/scenes/shock_tube_sph.toml --set domains.sph.particles=5000 --output $(RESULTS)/shock_tube_sph_5000
-	$(PYTHON) share/plot/plot_profiles.py --exact share/scenes/shock_tube_coupled.toml \
-	  --xlim 0.47 0.53 --output $(RESULTS)/shock_tube_coupled.png \
-	  $(RESULTS)/shock_tube_coupled:"coupled 800 SPH + 200 FV" \
-	  $(RESULTS)/shock_tube_sph_1000:"SPH-ALE 1000" $(RESULTS)/shock_tube_sph_5000:"SPH-ALE 5000"
+	$(PELTON) reference share/scenes/shock_tube_coupled.toml --output $(RESULTS)/shock_tube_exact.csv
+	$(PYTHON) share/plot/plot_profiles.py --exact $(RESULTS)/shock_tube_exact.csv \
+	  --xlim 0.47 0.53 --title "Shock tube, t = 10 us" --output $(RESULTS)/shock_tube_coupled.png \
+	  "$(RESULTS)/shock_tube_coupled=coupled: 800 SPH-ALE + 200 FV" \
+	  "$(RESULTS)/shock_tube_sph_1000=SPH-ALE 1000" "$(RESULTS)/shock_tube_sph_5000=SPH-ALE 5000"
 	@echo "plot: $(RESULTS)/shock_tube_coupled.png"
 
 # Quick suite (Release build only).
