@@ -1,0 +1,309 @@
+// Whole time steps through the core, and the parts of an SPH-ALE step, at several sizes.
+//
+// Scenes: share/scenes/shock_tube_sph.toml and shock_tube_fv.toml with
+// --set domains.sph.particles=N / domains.fv.cells=N (everything else at the scene's
+// defaults: SSP-RK2, CFL 0.4, MUSCL with minmod; SPH: Lagrangian, Wendland C2 h/dx = 1.97,
+// linearised Riemann solver, renormalised gradients), and the coupled default scene
+// shock_tube_coupled.toml through Simulation::run.
+//
+//   sph/step      one step as the run loop takes it (stable_dt, Integrator::step with its
+//                 2 right-hand sides and geometry rebuilds, end_step, check):
+//                 particle-steps/s
+//   sph/rhs       Domain::rhs() alone at fixed geometry: gradients, reconstruction, the
+//                 batched Riemann call and the flux scatter over every pair: pair
+//                 evaluations/s (pairs counted here from the particle positions)
+//   sph/geometry  Domain::state_changed(): primitives, ghosts, cell-list neighbour search,
+//                 kernel evaluation, renormalisation matrices
+//   neighbours/search-1d   the solver's NeighbourSearch<1> alone on a jittered lattice
+//   fv/step, fv/rhs        the same for finite volumes: cell-steps/s
+//   */step-omp    the 1e5 step with omp_set_num_threads(1) and (2), wall time
+//   coupled/run   Simulation::run of the coupled scene: time per step, coupling fraction
+//
+// Every benchmark except */step-omp runs with one OpenMP thread (rates per core).
+#include <benchmark/benchmark.h>
+#include <fmt/format.h>
+#include <omp.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "bench_support.hpp"
+#include "neighbours.hpp"
+
+namespace {
+
+using pelton::Override;
+using pelton::Real;
+using pelton::bench::cached_stepper;
+using pelton::bench::Stepper;
+
+constexpr const char* sph_scene = "shock_tube_sph.toml";
+constexpr const char* fv_scene = "shock_tube_fv.toml";
+
+std::vector<Override> sph_size(std::int64_t n) { return {{"domains.sph.particles", std::to_string(n)}}; }
+std::vector<Override> fv_size(std::int64_t n) { return {{"domains.fv.cells", std::to_string(n)}}; }
+
+/// Interacting pairs of a 1D particle domain, as the solver forms them: real-real pairs
+/// closer than the kernel support, plus real-ghost pairs with the mirror images of the
+/// particles within one support of each non-periodic face (periodic faces: shifted
+/// images). The number of Riemann problems per right-hand side.
+std::size_t count_pairs_1d(pelton::Domain& d, const pelton::Scene& scene) {
+  auto* pc = d.particle_coupling();
+  if (!pc || scene.dim() != 1) return 0;
+  const auto pos = pc->positions();
+  std::vector<Real> x(pos.begin(), pos.end());
+  std::sort(x.begin(), x.end());
+  const Real radius = pc->kernel().support() * pc->smoothing_lengths()[0];
+  const auto& ctx = scene.context();
+  const Real lo = ctx.bounds.lower[0], hi = ctx.bounds.upper[0];
+  std::vector<Real> images;
+  const bool periodic = ctx.boundaries[0].type == pelton::BoundaryType::periodic;
+  for (Real xi : x) {
+    if (xi - lo >= 0 && xi - lo < radius) images.push_back(periodic ? xi + (hi - lo) : 2.0 * lo - xi);
+    if (hi - xi >= 0 && hi - xi < radius) images.push_back(periodic ? xi - (hi - lo) : 2.0 * hi - xi);
+  }
+  std::size_t pairs = 0;
+  std::size_t b = 0;
+  for (std::size_t a = 0; a < x.size(); ++a) {
+    b = std::max(b, a + 1);
+    while (b < x.size() && x[b] - x[a] < radius) ++b;
+    for (std::size_t k = a + 1; k < b; ++k)
+      if (x[k] - x[a] > 0) ++pairs;
+  }
+  for (Real g : images)
+    for (auto it = std::lower_bound(x.begin(), x.end(), g - radius); it != x.end() && *it < g + radius; ++it) {
+      const Real r = std::abs(*it - g);
+      if (r > 0 && r < radius) ++pairs;
+    }
+  return pairs;
+}
+
+void rate(benchmark::State& state, const char* name, double per_iteration) {
+  state.counters[name] =
+      benchmark::Counter(per_iteration * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+}
+
+template <class F>
+void guarded(benchmark::State& state, F&& f) {
+  try {
+    f();
+  } catch (const std::exception& e) {
+    state.SkipWithError(e.what());
+  }
+}
+
+void step_benchmark(benchmark::State& state, const char* scene, std::vector<Override> ov, const char* counter) {
+  omp_set_num_threads(1);
+  guarded(state, [&] {
+    Stepper& s = cached_stepper(scene, ov);
+    // The first step allocates the integrator's and the solver's work arrays; first
+    // touches of fresh pages are expensive in this VM and are not what a run repeats.
+    if (s.steps() == 0) s.step();
+    for (auto _ : state) s.step();
+    rate(state, counter, static_cast<double>(s.points()));
+    state.counters["points"] = static_cast<double>(s.points());
+  });
+}
+
+void sph_rhs_benchmark(benchmark::State& state, std::int64_t n) {
+  omp_set_num_threads(1);
+  guarded(state, [&] {
+    Stepper& s = cached_stepper(sph_scene, sph_size(n));
+    pelton::Domain& d = s.domain();
+    const std::size_t pairs = count_pairs_1d(d, s.scene());
+    std::vector<Real> dudt(d.state().size());
+    (void)d.rhs(s.time(), dudt);  // warm-up: first touch of dudt and the work arrays
+    for (auto _ : state) {
+      auto f = d.rhs(s.time(), dudt);
+      benchmark::DoNotOptimize(f);
+      benchmark::ClobberMemory();
+    }
+    rate(state, "pair_evals/s", static_cast<double>(pairs));
+    rate(state, "particles/s", static_cast<double>(d.points()));
+    state.counters["pairs"] = static_cast<double>(pairs);
+  });
+}
+
+void sph_geometry_benchmark(benchmark::State& state, std::int64_t n) {
+  omp_set_num_threads(1);
+  guarded(state, [&] {
+    Stepper& s = cached_stepper(sph_scene, sph_size(n));
+    pelton::Domain& d = s.domain();
+    const std::size_t pairs = count_pairs_1d(d, s.scene());
+    for (auto _ : state) {
+      d.state_changed(s.time());
+      benchmark::ClobberMemory();
+    }
+    rate(state, "particles/s", static_cast<double>(d.points()));
+    rate(state, "pairs/s", static_cast<double>(pairs));
+  });
+}
+
+void fv_rhs_benchmark(benchmark::State& state, std::int64_t n) {
+  omp_set_num_threads(1);
+  guarded(state, [&] {
+    Stepper& s = cached_stepper(fv_scene, fv_size(n));
+    pelton::Domain& d = s.domain();
+    std::vector<Real> dudt(d.state().size());
+    (void)d.rhs(s.time(), dudt);  // warm-up: first touch of dudt and the work arrays
+    for (auto _ : state) {
+      auto f = d.rhs(s.time(), dudt);
+      benchmark::DoNotOptimize(f);
+      benchmark::ClobberMemory();
+    }
+    rate(state, "faces/s", static_cast<double>(d.points() + 1));
+  });
+}
+
+/// NeighbourSearch<1> of the SPH-ALE solver on n points of a lattice with 10 % jitter,
+/// radius 2 h at h/dx = 1.97 (the scene's Wendland C2 support).
+void neighbour_benchmark(benchmark::State& state) {
+  const auto n = static_cast<std::size_t>(state.range(0));
+  const Real dx = 1.0 / static_cast<Real>(n);
+  std::mt19937_64 gen(99);
+  std::uniform_real_distribution<Real> jitter(-0.1 * dx, 0.1 * dx);
+  std::vector<Real> x(n);
+  for (std::size_t i = 0; i < n; ++i) x[i] = (static_cast<Real>(i) + 0.5) * dx + jitter(gen);
+  pelton::sph::NeighbourSearch<1> search({false}, {0.0}, {1.0});
+  pelton::sph::PairList<1> pairs;
+  const Real radius = 2.0 * 1.97 * dx;
+  search.build(x.data(), n, n, radius, pairs);  // warm-up: the pair list keeps its capacity
+  for (auto _ : state) {
+    search.build(x.data(), n, n, radius, pairs);
+    benchmark::DoNotOptimize(pairs.r.data());
+  }
+  rate(state, "pairs/s", static_cast<double>(pairs.size()));
+  rate(state, "points/s", static_cast<double>(n));
+  state.counters["pairs"] = static_cast<double>(pairs.size());
+}
+
+void omp_step_benchmark(benchmark::State& state, const char* scene, std::vector<Override> ov, const char* counter) {
+  const int threads = static_cast<int>(state.range(1));
+  guarded(state, [&] {
+    Stepper& s = cached_stepper(scene, ov);
+    omp_set_num_threads(threads);
+    s.step();  // warm-up with this thread count
+    for (auto _ : state) s.step();
+    omp_set_num_threads(1);
+    // Rate against wall time: kIsRate divides by CPU time, which threads add up.
+    state.counters["omp_threads"] = threads;
+    state.counters[counter] = static_cast<double>(s.points());  // per step; rate in the summary
+  });
+  omp_set_num_threads(1);
+}
+
+/// Simulation::run of the coupled default scene (run.end_time of the scene), one full run
+/// per iteration; time = the run's wall_time_s.
+void coupled_benchmark(benchmark::State& state) {
+  omp_set_num_threads(1);
+  guarded(state, [&] {
+    auto scene = pelton::bench::load_scene("shock_tube_coupled.toml", {});
+    double steps = 0, wall = 0, coupling = 0, substeps = 0;
+    for (auto _ : state) {
+      pelton::Simulation sim(*scene, pelton::bench::registry());
+      const pelton::RunResult r = sim.run({.output_dir = {}, .progress = false, .write_files = false});
+      if (r.failure) throw std::runtime_error("coupled run failed: " + r.failure->failure.what);
+      state.SetIterationTime(r.wall_time_s);
+      steps += static_cast<double>(r.steps);
+      wall += r.wall_time_s;
+      if (r.coupling) {
+        coupling += r.coupling->seconds;
+        substeps += static_cast<double>(r.coupling->substeps);
+      }
+    }
+    state.counters["steps"] = steps / static_cast<double>(state.iterations());
+    state.counters["fv_substeps"] = substeps / static_cast<double>(state.iterations());
+    state.counters["us_per_step"] = steps > 0 ? 1e6 * wall / steps : 0.0;
+    state.counters["coupling_fraction"] = wall > 0 ? coupling / wall : 0.0;
+  });
+}
+
+void register_all() {
+  using benchmark::kMillisecond;
+  const std::vector<std::int64_t> sizes = {10000, 100000, 1000000};
+  // One family per size, in this order, so that each cached simulation is built once.
+  for (auto n : sizes) {
+    benchmark::RegisterBenchmark("sph/step", [n](benchmark::State& st) {
+      step_benchmark(st, sph_scene, sph_size(n), "particle_steps/s");
+    })->Arg(n)->ArgName("particles")->Unit(kMillisecond);
+    benchmark::RegisterBenchmark("sph/rhs", [n](benchmark::State& st) { sph_rhs_benchmark(st, n); })
+        ->Arg(n)->ArgName("particles")->Unit(kMillisecond);
+    benchmark::RegisterBenchmark("sph/geometry", [n](benchmark::State& st) { sph_geometry_benchmark(st, n); })
+        ->Arg(n)->ArgName("particles")->Unit(kMillisecond);
+    if (n == 100000)
+      benchmark::RegisterBenchmark("sph/step-omp", [n](benchmark::State& st) {
+        omp_step_benchmark(st, sph_scene, sph_size(n), "particles");
+      })->Args({n, 1})->Args({n, 2})->ArgNames({"particles", "threads"})->UseRealTime()->Unit(kMillisecond);
+  }
+  benchmark::RegisterBenchmark("neighbours/search-1d", neighbour_benchmark)
+      ->Arg(10000)->Arg(100000)->Arg(1000000)->ArgName("points")->Unit(kMillisecond);
+  for (auto n : sizes) {
+    benchmark::RegisterBenchmark("fv/step", [n](benchmark::State& st) {
+      step_benchmark(st, fv_scene, fv_size(n), "cell_steps/s");
+    })->Arg(n)->ArgName("cells")->Unit(kMillisecond);
+    benchmark::RegisterBenchmark("fv/rhs", [n](benchmark::State& st) { fv_rhs_benchmark(st, n); })
+        ->Arg(n)->ArgName("cells")->Unit(kMillisecond);
+    if (n == 100000)
+      benchmark::RegisterBenchmark("fv/step-omp", [n](benchmark::State& st) {
+        omp_step_benchmark(st, fv_scene, fv_size(n), "cells");
+      })->Args({n, 1})->Args({n, 2})->ArgNames({"cells", "threads"})->UseRealTime()->Unit(kMillisecond);
+  }
+  benchmark::RegisterBenchmark("coupled/run", coupled_benchmark)
+      ->Iterations(5)->UseManualTime()->Unit(kMillisecond);
+}
+
+double counter(const pelton::bench::CollectingReporter::Result* r, const char* name) {
+  if (!r) return 0;
+  auto it = r->counters.find(name);
+  return it == r->counters.end() ? 0.0 : it->second;
+}
+
+void summary(const pelton::bench::CollectingReporter& rep) {
+  std::printf("\nSummary (rates per core; ratio = measured / target)\n");
+  auto target = [&](const char* what, const std::string& name, const char* c, double goal) {
+    const auto* r = rep.find(name);
+    if (!r) return;
+    const double v = counter(r, c);
+    std::printf("  %-44s %12.4g  target %9.3g  ratio %.3f\n", what, v, goal, v / goal);
+  };
+  target("SPH-ALE particle-steps/s at 1e5", "sph/step/particles:100000", "particle_steps/s", 2e6);
+  target("SPH-ALE pair evaluations/s at 1e5", "sph/rhs/particles:100000", "pair_evals/s", 5e7);
+  target("FV cell-steps/s at 1e5 (MUSCL minmod)", "fv/step/cells:100000", "cell_steps/s", 2e7);
+  target("FV cell-steps/s at 1e6 (MUSCL minmod)", "fv/step/cells:1000000", "cell_steps/s", 2e7);
+
+  auto scaling = [&](const char* what, const char* family, const char* arg, const char* c) {
+    const auto* small = rep.find(fmt::format("{}/{}:10000", family, arg));
+    if (!small || counter(small, c) <= 0) return;
+    for (const char* n : {"100000", "1000000"}) {
+      const auto* big = rep.find(fmt::format("{}/{}:{}", family, arg, n));
+      if (!big) continue;
+      const double ratio = counter(big, c) / counter(small, c);
+      std::printf("  %-44s rate(%s)/rate(1e4) = %.3f  (linear within 20 %%: %s)\n", what, n, ratio,
+                  ratio >= 0.8 && ratio <= 1.2 ? "yes" : "no");
+    }
+  };
+  scaling("SPH-ALE step scaling", "sph/step", "particles", "particle_steps/s");
+  scaling("FV step scaling", "fv/step", "cells", "cell_steps/s");
+
+  for (const char* family : {"sph/step-omp/particles:100000", "fv/step-omp/cells:100000"}) {
+    const auto* one = rep.find(fmt::format("{}/threads:1/real_time", family));
+    const auto* two = rep.find(fmt::format("{}/threads:2/real_time", family));
+    if (one && two && two->real_s > 0)
+      std::printf("  %-44s %.3f  (wall %.3f ms -> %.3f ms per step)\n",
+                  fmt::format("OpenMP speed-up 2 threads, {}", family).c_str(), one->real_s / two->real_s,
+                  1e3 * one->real_s, 1e3 * two->real_s);
+  }
+  if (const auto* c = rep.find("coupled/run/iterations:5/manual_time"))
+    std::printf("  %-44s %.1f us/step, %.0f steps, coupling fraction %.3f\n", "coupled default scene",
+                counter(c, "us_per_step"), counter(c, "steps"), counter(c, "coupling_fraction"));
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  register_all();
+  return pelton::bench::run_main(argc, argv, summary);
+}
