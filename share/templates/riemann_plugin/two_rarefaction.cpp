@@ -28,21 +28,27 @@ class TwoRarefaction final : public pelton::PointwiseRiemann<TwoRarefaction> {
     const Real u_star = 0.5 * (l.u + r.u) + (cl - cr) / gm1;
     if (c_star <= vacuum_tolerance_ * eos_.c0) return {0.0, 0.0, false};  // cavitation
 
-    pelton::RiemannState e{};
+    // A wave whose fan would be inverted (c* above the side's c: compressive) is a shock;
+    // it is placed at the mean of its two characteristic speeds. Left and right are
+    // treated alike, so the solver is mirror-symmetric.
     const Real k = 2.0 / (eos_.gamma + 1.0);
-    if (s <= l.u - cl) {
-      e = l;
+    if (c_star > cl) {
+      if (s < 0.5 * ((l.u - cl) + (u_star - c_star))) return pelton::physical_flux(eos_, l, s);
+    } else if (s <= l.u - cl) {
+      return pelton::physical_flux(eos_, l, s);
     } else if (s < u_star - c_star) {  // inside the left fan
       const Real c = k * (cl + 0.5 * gm1 * (l.u - s));
-      e = {eos_.density_from_sound_speed(c), s + c};
-    } else if (s <= u_star + c_star) {
-      e = {eos_.density_from_sound_speed(c_star), u_star};
-    } else if (s < r.u + cr) {  // inside the right fan
-      const Real c = k * (cr - 0.5 * gm1 * (r.u - s));
-      e = {eos_.density_from_sound_speed(c), s - c};
-    } else {
-      e = r;
+      return pelton::physical_flux(eos_, {eos_.density_from_sound_speed(c), s + c}, s);
     }
+    if (c_star > cr) {
+      if (s > 0.5 * ((r.u + cr) + (u_star + c_star))) return pelton::physical_flux(eos_, r, s);
+    } else if (s >= r.u + cr) {
+      return pelton::physical_flux(eos_, r, s);
+    } else if (s > u_star + c_star) {  // inside the right fan
+      const Real c = k * (cr - 0.5 * gm1 * (r.u - s));
+      return pelton::physical_flux(eos_, {eos_.density_from_sound_speed(c), s - c}, s);
+    }
+    const pelton::RiemannState e{eos_.density_from_sound_speed(c_star), u_star};
     return pelton::physical_flux(eos_, e, s);
   }
 
