@@ -11,6 +11,11 @@ function(pelton_target_warnings target)
   if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
     target_compile_options(${target} PRIVATE -Wno-restrict -Wno-array-bounds -Wno-stringop-overflow)
   endif()
+  # With -fsanitize=address GCC's flow analysis reports maybe-uninitialized inside
+  # libstdc++ (std::function in std::regex); the Release build keeps the warning.
+  if(PELTON_SANITIZE AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    target_compile_options(${target} PRIVATE -Wno-maybe-uninitialized)
+  endif()
 endfunction()
 
 if(PELTON_SANITIZE)

@@ -7,7 +7,6 @@
 #include <algorithm>
 #include <cstdlib>
 #include <cstring>
-#include <regex>
 #include <set>
 #include <sstream>
 #include <toml++/toml.h>
@@ -35,8 +34,8 @@ std::string key_str(Category c, std::string_view name) {
 }
 
 bool valid_component_name(const std::string& n) {
-  static const std::regex re("^[a-z0-9][a-z0-9-]*$");
-  return std::regex_match(n, re);
+  auto ok = [](char c) { return (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '-'; };
+  return !n.empty() && n.front() != '-' && std::all_of(n.begin(), n.end(), ok);
 }
 
 class CollectingHost final : public Host {
