@@ -9,7 +9,7 @@ PELTON = $(BUILD)/bin/pelton --log-level warn
 RESULTS ?= results
 PYTHON ?= /usr/bin/python3
 
-.PHONY: deps build run test check sanitize template clean
+.PHONY: deps build run test check sanitize template fuzz clean
 
 deps:
 	@.ci/install-deps
@@ -45,6 +45,10 @@ sanitize: deps
 # run the framework's contract tests and a scene with it.
 template: build
 	.ci/template-check $(BUILD)
+
+# libFuzzer over the scene parser and validator (clang build of its own, ~15 min first time).
+fuzz: deps
+	.ci/fuzz 60
 
 test: check template sanitize
 

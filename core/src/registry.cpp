@@ -10,6 +10,9 @@
 #include <set>
 #include <sstream>
 #include <toml++/toml.h>
+#include <grp.h>
+#include <pwd.h>
+#include <sys/stat.h>
 
 #include "pelton/log.hpp"
 
@@ -88,6 +91,49 @@ PluginManifest read_manifest(const fs::path& file) {
   return m;
 }
 
+/// Whether group `gid` is the user-private group of user `uid` (same name, no other
+/// members), as Debian creates for every user: group write bits are then harmless, and
+/// with umask 002 every folder the user makes has them.
+bool private_group(uid_t uid, gid_t gid) {
+  std::vector<char> buf(16384);
+  passwd pw{};
+  passwd* pwp = nullptr;
+  group gr{};
+  group* grp = nullptr;
+  if (::getpwuid_r(uid, &pw, buf.data(), buf.size() / 2, &pwp) != 0 || !pwp) return false;
+  if (::getgrgid_r(gid, &gr, buf.data() + buf.size() / 2, buf.size() / 2, &grp) != 0 || !grp) return false;
+  if (pw.pw_gid != gid || std::strcmp(pw.pw_name, gr.gr_name) != 0) return false;
+  for (char** m = gr.gr_mem; m && *m; ++m)
+    if (std::strcmp(*m, pw.pw_name) != 0) return false;
+  return true;
+}
+
+/// Loading a library runs its code: a plugin folder, manifest or library that someone
+/// other than its owner may change (world-writable, or group-writable by a group other
+/// than the owner's private one) is skipped with a warning, unless
+/// PELTON_ALLOW_INSECURE_PLUGIN_PATH=1. A missing library is left to the loader, which
+/// reports it when the component is needed.
+bool trusted(const fs::path& p, const char* what) {
+  struct stat st{};
+  if (::stat(p.c_str(), &st) != 0) return true;
+  const bool others = (st.st_mode & S_IWOTH) != 0;
+  const bool group = (st.st_mode & S_IWGRP) != 0 && !private_group(st.st_uid, st.st_gid);
+  if (!others && !group) return true;
+  const char* allow = std::getenv("PELTON_ALLOW_INSECURE_PLUGIN_PATH");
+  const bool allowed = allow && std::string_view(allow) == "1";
+  const char* who = others ? "anyone" : "its group";
+  const auto mode = static_cast<unsigned>(st.st_mode & 07777);
+  if (allowed) {
+    log().warn("{} {} is writable by {} (mode {:04o}); used anyway because PELTON_ALLOW_INSECURE_PLUGIN_PATH=1", what,
+               p.string(), who, mode);
+    return true;
+  }
+  log().warn("{} {} is writable by {} (mode {:04o}); skipped, since loading a plugin runs its code "
+             "(chmod go-w it, or set PELTON_ALLOW_INSECURE_PLUGIN_PATH=1 to use it anyway)",
+             what, p.string(), who, mode);
+  return false;
+}
+
 }  // namespace
 
 Registry::Registry(std::vector<fs::path> search_path) : search_path_(std::move(search_path)) {
@@ -132,6 +178,7 @@ void Registry::discover(const fs::path& dir) {
     log().debug("plugin folder {} does not exist; skipped", dir.string());
     return;
   }
+  if (!trusted(dir, "plugin folder")) return;
   std::vector<fs::path> files;
   for (const auto& e : fs::directory_iterator(dir, ec)) {
     const auto name = e.path().filename().string();
@@ -141,7 +188,12 @@ void Registry::discover(const fs::path& dir) {
   }
   std::sort(files.begin(), files.end());
   for (const auto& f : files) {
+    if (!trusted(f, "plugin manifest")) continue;
     PluginManifest m = read_manifest(f);
+    if (!trusted(m.library, "plugin library")) continue;
+    if (const fs::path lib_dir = m.library.parent_path(); lib_dir != fs::absolute(dir).lexically_normal() &&
+                                                          !trusted(lib_dir, "plugin library folder"))
+      continue;
     for (const auto& [cat, name] : m.components) {
       const auto key = std::make_pair(cat, name);
       if (auto it = index_.find(key); it != index_.end()) {

@@ -5,7 +5,9 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <array>
 #include <cctype>
+#include <cerrno>
 #include <cmath>
 #include <fstream>
 #include <sstream>
@@ -13,6 +15,7 @@
 #include "params_impl.hpp"
 #include "params_validator.hpp"
 #include "pelton/exact.hpp"
+#include "pelton/resources.hpp"
 #include "scene_schema.hpp"
 
 namespace pelton {
@@ -107,7 +110,17 @@ void apply_override(toml::table& doc, const Override& o, std::vector<Diagnostic>
     }
     cur = n->as_table();
   }
-  toml::table value = parse_value(o);
+  toml::table value;
+  try {
+    value = parse_value(o);
+  } catch (const toml::parse_error& e) {
+    // Not even as a string: the value is not valid UTF-8.
+    Diagnostic d;
+    d.pos.file = file;
+    d.message = fmt::format("cannot set {}: the value is not valid TOML text: {}", o.key, e.description());
+    diags.push_back(std::move(d));
+    return;
+  }
   value.get("v")->visit([&](auto&& v) { cur->insert_or_assign(path.back(), std::move(v)); });
 }
 
@@ -239,6 +252,20 @@ class SceneBuilder {
     eos_.c0 = p.real("c0");
     eos_.gamma = p.real("gamma");
     eos_ok_ = valid(p, "rho0") && valid(p, "c0") && valid(p, "gamma");
+    if (eos_ok_) {
+      // Each value may be finite and in range while B overflows or underflows: the
+      // pressure would then be inf or 0/0 everywhere.
+      const Real B = eos_.B();
+      if (!std::isnormal(B) || !std::isnormal(eos_.c0 * eos_.c0)) {
+        // Point at the factor furthest from water (c0 counts twice: it is squared).
+        const bool c0_worse = 2.0 * std::abs(std::log(eos_.c0 / 1450.0)) > std::abs(std::log(eos_.rho0 / 1000.0));
+        const std::string_view key = c0_worse ? "c0" : "rho0";
+        v_.error(p.pos(key), fmt::format("fluid: the Tait stiffness B = rho0 c0^2 / gamma = {} (rho0 = {}, c0 = {}) "
+                                         "is not a representable positive number",
+                                         format_real(B), format_real(eos_.rho0), format_real(eos_.c0)));
+        eos_ok_ = false;
+      }
+    }
     const auto g = p.reals("gravity");
     for (std::size_t d = 0; d < g.size() && d < 3; ++d) gravity_[d] = g[d];
     return impl;
@@ -255,6 +282,10 @@ class SceneBuilder {
       if (geometry_ok_ && !(hi[d] > lo[d])) {
         v_.error(p.pos("upper"), fmt::format("geometry.upper[{}] = {} must be greater than geometry.lower[{}] = {}", d,
                                              format_real(hi[d]), d, format_real(lo[d])));
+        geometry_ok_ = false;
+      } else if (geometry_ok_ && !std::isfinite(hi[d] - lo[d])) {
+        v_.error(p.pos("upper"), fmt::format("geometry: the length upper[{0}] - lower[{0}] = {1} - ({2}) overflows",
+                                             d, format_real(hi[d]), format_real(lo[d])));
         geometry_ok_ = false;
       }
     }
@@ -337,8 +368,30 @@ class SceneBuilder {
                              "number of wavelengths",
                              format_real(p.real("wavelength")), format_real(hi - lo)));
     }
+    if (eos_ok_) check_states(p);
     if (impl->ok) initial_ = p;
     return impl;
+  }
+
+  /// Initial densities whose pressure or sound speed the fluid cannot represent (rho0 =
+  /// 1000 and rho = 1e300 gives (rho/rho0)^gamma = inf) would fail at the first step.
+  void check_states(const Params& p) {
+    const auto check = [&](const Params& t, std::string_view key) {
+      if (!valid(t, key) || !t.has(key)) return;
+      const Real rho = t.real(key);
+      const Real pressure = eos_.pressure(rho), c = eos_.sound_speed(rho);
+      if (std::isfinite(pressure) && std::isnormal(c)) return;
+      v_.error(t.pos(key), fmt::format("{}.{} = {} cannot be represented with this fluid (rho0 = {}, gamma = {}): "
+                                       "pressure {}, sound speed {}",
+                                       t.path(), key, format_real(rho), format_real(eos_.rho0),
+                                       format_real(eos_.gamma), format_real(pressure), format_real(c)));
+    };
+    if (p.type() == "riemann") {
+      for (const char* side : {"left", "right"})
+        if (p.impl().subs.contains(side)) check(p.sub(side), "rho");
+    } else if (p.type() == "uniform" || p.type() == "acoustic-wave") {
+      check(p, "rho");
+    }
   }
 
   Context context() const {
@@ -467,7 +520,10 @@ class SceneBuilder {
         v_.error(pos, fmt::format("domain name '{}' may only contain letters, digits, '_' and '-'", name));
       Context ctx = base;
       ctx.domain_name = name;
-      v_.set_context(core_ok_ ? &ctx : nullptr);
+      // A count that cannot fit is refused before the solver's own check, which may
+      // compute with it (lattice sizes, grading ratios).
+      const bool fits = fits_in_memory(*node, path);
+      v_.set_context(core_ok_ && fits ? &ctx : nullptr);
       auto impl = v_.component(node, Category::solver, "", path, pos, "solver");
       v_.set_context(nullptr);
       out->key_pos.emplace(name, pos);
@@ -476,7 +532,97 @@ class SceneBuilder {
       out->subs.emplace(name, std::move(impl));
     }
     domain_count_ = domains.size();
+    if (core_ok_ && geometry_ok_) check_regions(*out);
     return out;
+  }
+
+  /// Estimated memory of a domain's `particles` or `cells` (docs/scenes.md, "Resource
+  /// checks"): the count is along x; the other axes get count * L_axis / L_x points (at
+  /// least 1). Values the schema will reject are left to it, and so is everything when the
+  /// dimension or the geometry is invalid. Returns false when the domain was refused.
+  bool fits_in_memory(const toml::node& domain, const std::string& path) {
+    const toml::table* t = domain.as_table();
+    if (!t || !dim_ok_ || !geometry_ok_) return true;
+    bool fits = true;
+    for (const char* key : {"particles", "cells"}) {
+      const toml::node* n = t->get(key);
+      const auto* i = n ? n->as_integer() : nullptr;
+      if (!i || i->get() < 1) continue;
+      const auto count = static_cast<double>(i->get());
+      double points = count;
+      const double lx = bounds_.upper[0] - bounds_.lower[0];
+      for (int d = 1; d < dim_; ++d) {
+        const auto k = static_cast<std::size_t>(d);
+        points *= std::max(1.0, std::round(count * (bounds_.upper[k] - bounds_.lower[k]) / lx));
+      }
+      const bool particle = std::string_view(key) == "particles";
+      const auto per_point =
+          static_cast<double>(particle ? bytes_per_particle(dim_, support_in_spacings(*t)) : bytes_per_cell(dim_));
+      const double bytes = points * per_point;
+      // 2^63: far beyond any memory, and still exactly representable as a size_t.
+      const double clamped = std::min(bytes, 9.2233720368547758e18);
+      if (!available_) available_ = available_memory().value_or(kUnknownMemory);
+      if (auto why = check_allocation(static_cast<std::size_t>(clamped), *available_)) {
+        v_.error(pos_of(*n, pos_of(domain, root_pos_)),
+                 fmt::format("{}.{} = {} {} ({:.3g} {} in {}D at about {} bytes each)", path, key, i->get(), *why,
+                             points, particle ? "particles" : "cells", dim_, per_point));
+        fits = false;
+      }
+    }
+    return fits;
+  }
+
+  /// The neighbour search radius in initial spacings, 2 * kernel.h_over_dx (support 2 h)
+  /// when the domain sets one, else 4 (the default kernels).
+  static double support_in_spacings(const toml::table& domain) {
+    const toml::node* k = domain.get("kernel");
+    const toml::table* kt = k ? k->as_table() : nullptr;
+    const toml::node* h = kt ? kt->get("h_over_dx") : nullptr;
+    if (!h || !(h->is_integer() || h->is_floating_point())) return 4.0;
+    const double v = h->is_integer() ? static_cast<double>(h->as_integer()->get()) : h->as_floating_point()->get();
+    return std::isfinite(v) && v > 0 ? 2.0 * v : 4.0;
+  }
+
+  /// Domains whose solver declares a `region` (an x interval; left out: the whole domain)
+  /// must not overlap each other where one of them gives it: overlapping meshes have no
+  /// coupling. (Two that both leave it out are left to the coupling, which knows whether
+  /// they are meshes.)
+  void check_regions(const Params::Impl& domains) {
+    struct Region {
+      Params p;
+      Real lo, hi;
+      bool given;
+    };
+    std::vector<Region> regions;
+    for (const auto& name : domains.keys) {
+      const Params p(domains.subs.at(name));
+      if (!p.impl().ok || p.type().empty() || !registry_.provides(Category::solver, p.type())) continue;
+      const ComponentInfo* info = nullptr;
+      try {
+        info = &registry_.info(Category::solver, p.type());
+      } catch (const std::exception&) {
+        continue;  // already reported by the validator
+      }
+      const ParamSpec* spec = info->schema.find("region");
+      if (!spec || spec->type != ParamType::real_array) continue;
+      Real lo = bounds_.lower[0], hi = bounds_.upper[0];
+      const bool given = p.has("region");
+      if (given) {
+        const auto r = p.reals("region");
+        if (r.size() != 2 || !(r[0] < r[1])) continue;
+        lo = r[0];
+        hi = r[1];
+      }
+      for (const Region& other : regions) {
+        if ((given || other.given) && lo < other.hi && other.lo < hi)
+          v_.error(p.pos("region"),
+                   fmt::format("{}.region = [{}, {}] overlaps {}.region = [{}, {}]{}; overlapping meshes are not "
+                               "supported (make the regions disjoint or merge them into one domain)",
+                               p.path(), format_real(lo), format_real(hi), other.p.path(), format_real(other.lo),
+                               format_real(other.hi), other.given ? "" : " (the whole domain)"));
+      }
+      regions.push_back({p, lo, hi, given});
+    }
   }
 
   std::shared_ptr<Params::Impl> stage_coupling(const Context& ctx) {
@@ -501,6 +647,9 @@ class SceneBuilder {
   Box bounds_{{0, 0, 0}, {1, 1, 1}};
   std::array<BoundarySpec, 6> boundaries_{};
   std::size_t domain_count_ = 0;
+  /// Where /proc/meminfo is missing: assumed, so that absurd counts are still refused.
+  static constexpr std::uint64_t kUnknownMemory = std::uint64_t{1} << 40;
+  std::optional<std::uint64_t> available_;
 };
 
 [[noreturn]] void throw_sorted(std::vector<Diagnostic> diags, const std::string& file,
@@ -520,12 +669,33 @@ class SceneBuilder {
 
 // ---- Scene ------------------------------------------------------------------------------------
 
+namespace {
+constexpr std::size_t kMaxSceneBytes = std::size_t{16} << 20;
+}  // namespace
+
 Scene Scene::load(const std::filesystem::path& file, const std::vector<Override>& overrides, Registry& registry) {
+  const auto fail = [&](const std::string& why) {
+    throw SceneError(std::vector<Diagnostic>{
+        Diagnostic{SourcePos{file.string(), 0, 0}, fmt::format("cannot read the scene file: {}", why)}});
+  };
+  std::error_code ec;
+  const auto status = std::filesystem::status(file, ec);
+  if (ec) fail(ec.message());
+  if (std::filesystem::is_directory(status)) fail("it is a directory");
   std::ifstream in(file, std::ios::binary);
-  if (!in) throw SceneError(std::vector<Diagnostic>{Diagnostic{SourcePos{file.string(), 0, 0}, "cannot read the scene file"}});
-  std::ostringstream text;
-  text << in.rdbuf();
-  return parse(text.str(), file.string(), overrides, registry);
+  if (!in) fail(std::error_code(errno, std::generic_category()).message());
+  // Read in chunks up to a cap rather than all at once: the path may name a device or a
+  // pipe that never ends.
+  std::string text;
+  std::array<char, 65536> chunk{};
+  while (in) {
+    in.read(chunk.data(), static_cast<std::streamsize>(chunk.size()));
+    text.append(chunk.data(), static_cast<std::size_t>(in.gcount()));
+    if (text.size() > kMaxSceneBytes)
+      fail(fmt::format("it is larger than {} MiB; a scene is a short text file", kMaxSceneBytes >> 20));
+  }
+  if (in.bad()) fail("read error");
+  return parse(text, file.string(), overrides, registry);
 }
 
 Scene Scene::parse(std::string_view text, std::string_view name, const std::vector<Override>& overrides,

@@ -298,7 +298,7 @@ TEST(Scene, LoadReadsAFileAndReportsAMissingOne) {
     (void)pelton::Scene::load(dir / "absent.toml", {}, config_test::fixture_registry());
     FAIL() << "a missing file was accepted";
   } catch (const pelton::SceneError& e) {
-    EXPECT_EQ(std::string(e.what()), (dir / "absent.toml").string() + ": error: cannot read the scene file");
+    EXPECT_EQ(std::string(e.what()), (dir / "absent.toml").string() + ": error: cannot read the scene file: No such file or directory");
   }
   std::filesystem::remove_all(dir);
 }

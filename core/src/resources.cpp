@@ -1,0 +1,66 @@
+#include "pelton/resources.hpp"
+
+#include <fmt/format.h>
+#include <sys/resource.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <string>
+
+namespace pelton {
+
+std::optional<std::uint64_t> available_memory() {
+  std::optional<std::uint64_t> out;
+  std::ifstream in("/proc/meminfo");
+  for (std::string key; in >> key;) {
+    std::uint64_t kib = 0;
+    if (!(in >> kib)) break;
+    if (key == "MemAvailable:") {
+      out = kib * 1024;
+      break;
+    }
+    in.ignore(256, '\n');
+  }
+  rlimit lim{};
+  if (::getrlimit(RLIMIT_AS, &lim) == 0 && lim.rlim_cur != RLIM_INFINITY) {
+    const auto as = static_cast<std::uint64_t>(lim.rlim_cur);
+    out = out ? std::min(*out, as) : as;
+  }
+  return out;
+}
+
+std::string format_bytes(double bytes) {
+  constexpr double kMiB = 1024.0 * 1024.0, kGiB = 1024.0 * kMiB;
+  if (bytes < kGiB) return fmt::format("{:.3g} MiB", bytes / kMiB);
+  const double gib = bytes / kGiB;
+  // Whole numbers from 1000 GiB on: "1863 GiB" reads better than "1.86e+03 GiB".
+  if (gib >= 1000.0 && gib < 1e15) return fmt::format("{:.0f} GiB", gib);
+  return fmt::format("{:.3g} GiB", gib);
+}
+
+std::optional<std::string> check_allocation(std::size_t bytes, std::uint64_t available) {
+  if (static_cast<std::uint64_t>(bytes) <= available) return std::nullopt;
+  return fmt::format("needs about {}, more than the {} available", format_bytes(static_cast<double>(bytes)),
+                     format_bytes(static_cast<double>(available)));
+}
+
+std::optional<std::string> check_allocation(std::size_t bytes) {
+  const auto available = available_memory();
+  if (!available) return std::nullopt;
+  return check_allocation(bytes, *available);
+}
+
+// Peak resident memory of the seed solvers, measured in Release for 1D/2D/3D sph-ale
+// (wendland-c2, h = 2 dx and 4 dx) and 1D fv (MUSCL), was 90 to 100 bytes per neighbour
+// pair and 340 bytes per cell; the constants below are 1.3 to 3 times that.
+std::size_t bytes_per_particle(int dim, double support_in_spacings) {
+  constexpr double kPi = 3.14159265358979323846;
+  const double r = std::clamp(support_in_spacings, 1.0, 64.0);
+  const double neighbours = dim <= 1 ? 2.0 * r : dim == 2 ? kPi * r * r : 4.0 / 3.0 * kPi * r * r * r;
+  return static_cast<std::size_t>(400.0 + 120.0 * neighbours);
+}
+
+std::size_t bytes_per_cell(int dim) { return 1000 + 500 * static_cast<std::size_t>(std::max(dim - 1, 0)); }
+
+}  // namespace pelton
