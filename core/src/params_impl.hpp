@@ -11,9 +11,30 @@
 #include <string_view>
 #include <vector>
 
+#include <fmt/format.h>
+
 #include "pelton/params.hpp"
 
 namespace pelton {
+
+/// TOML basic-string escaping, so that a value taken as text still goes through the parser
+/// (and so carries the override's source name like every other overridden value).
+inline std::string toml_quoted(std::string_view s) {
+  std::string out = "\"";
+  for (char c : s) {
+    const auto u = static_cast<unsigned char>(c);
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += c;
+    } else if (u < 0x20 || u == 0x7f) {
+      out += fmt::format("\\u{:04X}", static_cast<unsigned>(u));
+    } else {
+      out += c;
+    }
+  }
+  return out + "\"";
+}
+
 
 struct Params::Impl {
   std::string path;  ///< dotted path of this table ("" for a root)

@@ -53,23 +53,6 @@ bool bare_key(std::string_view s) {
   });
 }
 
-/// TOML basic-string escaping, so that a value taken as text still goes through the parser
-/// (and so carries the override's source name like every other overridden value).
-std::string toml_quoted(std::string_view s) {
-  std::string out = "\"";
-  for (char c : s) {
-    const auto u = static_cast<unsigned char>(c);
-    if (c == '"' || c == '\\') {
-      out += '\\';
-      out += c;
-    } else if (u < 0x20 || u == 0x7f) {
-      out += fmt::format("\\u{:04X}", static_cast<unsigned>(u));
-    } else {
-      out += c;
-    }
-  }
-  return out + "\"";
-}
 
 std::string override_file(const Override& o) { return fmt::format("{} {}", override_source_prefix, o.key); }
 
