@@ -1,14 +1,20 @@
 // pelton: command-line driver. Exit codes: 0 success, 1 internal error, 2 bad input
-// (scene, override, plugin), 3 numerical failure (or failed self-test checks: 1).
+// (scene, override, plugin, checkpoint), 3 numerical failure (or failed self-test
+// checks: 1), 128 + signal when a run was interrupted (130 SIGINT, 143 SIGTERM).
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
+#include <unistd.h>
+
+#include <atomic>
+#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
 #include <string>
 #include <vector>
 
+#include "pelton/checkpoint.hpp"
 #include "pelton/conformance.hpp"
 #include "pelton/log.hpp"
 #include "pelton/output.hpp"
@@ -57,16 +63,54 @@ int cmd_check(const std::string& scene_file, const std::vector<std::string>& set
   return kOk;
 }
 
+// The first SIGINT/SIGTERM asks the run loop to stop at the end of its step (checkpoint,
+// summary, exit 128 + signal); a second one ends the process at once.
+std::atomic<int> g_signal{0};
+static_assert(std::atomic<int>::is_always_lock_free, "the signal flag must be async-signal-safe");
+
+extern "C" void on_signal(int sig) {
+  if (g_signal.exchange(sig) != 0) ::_exit(128 + sig);
+}
+
+void install_signal_handlers() {
+  struct sigaction sa {};
+  sa.sa_handler = on_signal;
+  sigemptyset(&sa.sa_mask);
+  sa.sa_flags = SA_RESTART;
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+}
+
 int cmd_run(const std::string& scene_file, const std::vector<std::string>& sets, std::string output,
-            bool progress) {
+            bool progress, const std::string& restart) {
   Registry reg(Registry::default_search_path());
   const Scene scene = Scene::load(scene_file, parse_overrides(sets), reg);
+  RunOptions opt;
+  RunControl ctl;
+  if (!restart.empty()) {
+    ctl.restart_file = find_checkpoint(restart);
+    ctl.restart = std::make_shared<const Checkpoint>(read_checkpoint(ctl.restart_file));
+    // By default the run goes on in the folder it was checkpointed in.
+    if (output.empty()) output = ctl.restart_file.parent_path().empty() ? "." : ctl.restart_file.parent_path().string();
+  }
   if (output.empty()) output = fs::path(scene_file).stem().string();
   Simulation sim(scene, reg);
-  RunOptions opt;
+  if (ctl.restart) {
+    const auto problems = restart_mismatches(*ctl.restart, scene, reg.loaded_plugin_versions());
+    if (!problems.empty()) {
+      std::cerr << fmt::format("{}: error: cannot restart {} from this checkpoint:\n", ctl.restart_file.string(), scene_file);
+      for (const auto& p : problems) std::cerr << "  " << p << "\n";
+      std::cerr << fmt::format("{} difference{} between the checkpoint and this run; nothing was run (only run.end_time, "
+                               "run.max_steps, run.output_every and run.checkpoint_* may change at a restart)\n",
+                               problems.size(), problems.size() == 1 ? "" : "s");
+      return kBadInput;
+    }
+  }
   opt.output_dir = output;
   opt.progress = progress;
-  const RunResult r = sim.run(opt);
+  ctl.interrupt = &g_signal;
+  install_signal_handlers();
+  const RunResult r = sim.run(opt, ctl);
   std::string summary = fmt::format("{} steps to t = {:.6g} s in {:.3f} s ({:.3g} point-steps/s)", r.steps,
                                     r.end_time, r.wall_time_s,
                                     r.wall_time_s > 0 ? static_cast<double>(r.steps * r.points) / r.wall_time_s : 0.0);
@@ -74,6 +118,7 @@ int cmd_run(const std::string& scene_file, const std::vector<std::string>& sets,
   summary += fmt::format("; mass drift {:.3g}", r.mass_drift);
   log().info("{}", summary);
   log().info("results in {}/ (summary.json, final.csv)", output);
+  if (r.signal) return r.exit_code;
   return r.exit_code == 0 ? kOk : kNumerical;
 }
 
@@ -224,6 +269,9 @@ int main(int argc, char** argv) {
   run->add_option("--set", sets, "override a scene key: dotted.key=VALUE (VALUE parsed as TOML)");
   run->add_option("-o,--output", output, "output folder");
   run->add_flag("--no-progress", no_progress, "no progress line");
+  std::string restart;
+  run->add_option("--restart", restart,
+                  "continue from a checkpoint file, or from the newest checkpoint in a folder (default output: its folder)");
 
   auto* check = app.add_subcommand("check", "Validate a scene without running it");
   check->add_option("scene", scene_file, "scene file (TOML)")->required();
@@ -259,7 +307,7 @@ int main(int argc, char** argv) {
   }
   try {
     if (study_action) return study_action();
-    if (*run) return cmd_run(scene_file, sets, output, !no_progress);
+    if (*run) return cmd_run(scene_file, sets, output, !no_progress, restart);
     if (*check) return cmd_check(scene_file, sets);
     if (*reference) return cmd_reference(scene_file, sets, ref_points, output);
     if (*plugins) return cmd_plugins(plugin_name);
@@ -268,6 +316,9 @@ int main(int argc, char** argv) {
     print_diagnostics(e);
     return kBadInput;
   } catch (const PluginError& e) {
+    std::cerr << e.what() << "\n";
+    return kBadInput;
+  } catch (const CheckpointError& e) {
     std::cerr << e.what() << "\n";
     return kBadInput;
   } catch (const std::exception& e) {

@@ -155,6 +155,7 @@ struct CouplingManager::Impl {
   mutable overlap::CutResult scratch_cut;
 
   CouplingStats stats;
+  std::size_t max_fv_steps = std::numeric_limits<std::size_t>::max();
 
   [[nodiscard]] bool geometry_current() const {
     if (!have_geometry || !particles) return false;
@@ -179,10 +180,14 @@ struct CouplingManager::Impl {
   std::optional<StepFailure> update_geometry() {
     if (!particles || meshes.empty() || geometry_current()) return std::nullopt;
     const auto* pc = particles->pc;
+    return retag(pc->positions(), pc->volumes(), pc->smoothing_lengths());
+  }
+
+  /// Tags and interpolation weights for particles at x with volumes w and smoothing
+  /// lengths h (the current ones, or those of a checkpoint's last re-tag).
+  std::optional<StepFailure> retag(std::span<const Real> x, std::span<const Real> w, std::span<const Real> h) {
+    const auto* pc = particles->pc;
     const std::size_t n = pc->count();
-    const auto x = pc->positions();
-    const auto w = pc->volumes();
-    const auto h = pc->smoothing_lengths();
     if (x.size() != n * static_cast<std::size_t>(dim) || w.size() != n || h.size() != n)
       throw std::logic_error(fmt::format(
           "coupling: particle domain '{}' reports {} particles but {} positions, {} volumes, {} "
@@ -219,9 +224,11 @@ struct CouplingManager::Impl {
       m.g_rho.resize(targets);
       m.g_v.resize(targets * static_cast<std::size_t>(dim));
     }
-    key_x.assign(x.begin(), x.end());
-    key_w.assign(w.begin(), w.end());
-    key_h.assign(h.begin(), h.end());
+    // Copies first: x, w, h may be key_x, key_w, key_h themselves (restore).
+    std::vector<Real> kx(x.begin(), x.end()), kw(w.begin(), w.end()), kh(h.begin(), h.end());
+    key_x = std::move(kx);
+    key_w = std::move(kw);
+    key_h = std::move(kh);
     have_geometry = true;
     ++stats.retags;
     return std::nullopt;
@@ -364,6 +371,16 @@ struct CouplingManager::Impl {
       // A ratio a hair above an integer is round-off, not a reason for one more substep.
       const Real ratio = dt / dt_fv;
       const auto nsub = static_cast<std::size_t>(std::max<Real>(1, std::ceil(ratio * (1 - 1e-12))));
+      if (nsub > max_fv_steps || stats.substeps > max_fv_steps - nsub) {
+        StepFailure f;
+        f.domain = mesh_names.front();
+        f.failure.what = fmt::format(
+            "run.max_steps = {} reached in FV sub-cycles: this step of {:.3g} s needs {} FV steps of "
+            "{:.3g} s after {} already taken (the FV cells are much finer than the particles; "
+            "coarsen the FV region, or raise run.max_steps)",
+            max_fv_steps, dt, nsub, dt_fv, stats.substeps);
+        return f;
+      }
       const Real hs = dt / static_cast<Real>(nsub);
       const auto fv_hook = [&](Real ts) {
         ScopedTimer timer(stats.seconds);
@@ -568,5 +585,55 @@ Samples CouplingManager::samples(const std::string& domain) const {
 }
 
 const CouplingStats& CouplingManager::stats() const { return impl_->stats; }
+
+void CouplingManager::limit_fv_steps(std::size_t max_steps) { impl_->max_fv_steps = max_steps; }
+
+// Layout: version, have_geometry, retags, substeps, then key_x, key_w, key_h each as
+// (size, values). The geometry is a function of the key (not of the current particles,
+// which may have moved by less than the re-tag tolerance since), so it is rebuilt from it.
+std::vector<Real> CouplingManager::checkpoint() const {
+  const auto& I = *impl_;
+  std::vector<Real> out{1.0, I.have_geometry ? 1.0 : 0.0, static_cast<Real>(I.stats.retags),
+                        static_cast<Real>(I.stats.substeps)};
+  for (const auto* v : {&I.key_x, &I.key_w, &I.key_h}) {
+    out.push_back(static_cast<Real>(v->size()));
+    out.insert(out.end(), v->begin(), v->end());
+  }
+  return out;
+}
+
+void CouplingManager::restore(std::span<const Real> data) {
+  auto& I = *impl_;
+  auto bad = [](const std::string& what) { return std::invalid_argument("coupling checkpoint: " + what); };
+  if (data.size() < 7 || data[0] != 1.0) throw bad("unknown layout");
+  std::size_t pos = 4;
+  std::vector<Real> kx, kw, kh;
+  for (auto* v : {&kx, &kw, &kh}) {
+    if (pos >= data.size()) throw bad("truncated");
+    const auto n = static_cast<std::size_t>(data[pos++]);
+    if (n > data.size() - pos) throw bad("truncated");
+    v->assign(data.begin() + static_cast<std::ptrdiff_t>(pos), data.begin() + static_cast<std::ptrdiff_t>(pos + n));
+    pos += n;
+  }
+  if (pos != data.size()) throw bad("trailing data");
+  const bool had = data[1] != 0.0;
+  if (had && I.particles && !I.meshes.empty()) {
+    const auto* pc = I.particles->pc;
+    if (kx.size() != pc->count() * static_cast<std::size_t>(I.dim) || kw.size() != pc->count() || kh.size() != pc->count())
+      throw bad("particle count differs from the domain's");
+    if (auto f = I.retag(kx, kw, kh)) throw bad(f->failure.what);
+  } else {
+    I.have_geometry = false;
+  }
+  I.stats.retags = static_cast<std::size_t>(data[2]);
+  I.stats.substeps = static_cast<std::size_t>(data[3]);
+  // The exchange that ended the checkpointed step, against the restored states.
+  ScopedTimer timer(I.stats.seconds);
+  try {
+    I.exchange_now();
+  } catch (const ExchangeError& e) {
+    throw bad(e.failure.failure.what);
+  }
+}
 
 }  // namespace pelton

@@ -355,6 +355,12 @@ std::vector<std::string> Registry::loaded_plugins() const {
   return out;
 }
 
+std::vector<std::pair<std::string, std::string>> Registry::loaded_plugin_versions() const {
+  std::vector<std::pair<std::string, std::string>> out;
+  for (const auto& l : loaded_) out.emplace_back(l->plugin, l->version);
+  return out;
+}
+
 std::vector<fs::path> Registry::loaded_libraries() const {
   std::vector<fs::path> out;
   for (const auto& l : loaded_) out.push_back(l->path);

@@ -27,6 +27,15 @@ Schema run_schema() {
   s.real("output_every", "simulated-time interval of profile_NNNN.csv snapshots (0: final only)")
       .def(0.0)
       .at_least(0.0);
+  s.real("checkpoint_every", "simulated-time interval of checkpoint_NNNNNNNNN.ckpt files (0: none)")
+      .def(0.0)
+      .at_least(0.0);
+  s.real("checkpoint_wall_interval", "wall-clock interval (s) of checkpoints, beside checkpoint_every (0: none)")
+      .def(0.0)
+      .at_least(0.0);
+  s.integer("checkpoint_keep", "checkpoints kept in the output folder (older ones are removed)")
+      .def(std::int64_t{2})
+      .at_least(1);
   return s;
 }
 

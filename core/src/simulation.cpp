@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <csignal>
 #include <cmath>
 #include <limits>
 #include <nlohmann/json.hpp>
@@ -29,6 +30,17 @@ nlohmann::json failure_json(const StepFailure& f, std::size_t step, Real t) {
   const auto& x = f.failure;
   return {{"domain", f.domain}, {"what", x.what}, {"step", step},      {"time", t},
           {"index", x.index},   {"x", x.x},       {"rho", x.rho},      {"v", x.v}};
+}
+
+std::string signal_name(int sig) {
+  switch (sig) {
+    case SIGINT:
+      return "SIGINT";
+    case SIGTERM:
+      return "SIGTERM";
+    default:
+      return fmt::format("signal {}", sig);
+  }
 }
 
 std::string describe_failure(const StepFailure& f, std::size_t step, Real t) {
@@ -113,13 +125,61 @@ Totals Simulation::totals() const {
   return t;
 }
 
-RunResult Simulation::run(const RunOptions& opt) {
+Checkpoint Simulation::checkpoint(const CheckpointClock& clock) const {
+  Checkpoint c;
+  c.pelton_version = PELTON_VERSION_STRING;
+  c.scene_file = scene_.file();
+  c.scene = scene_values(scene_);
+  c.plugins = registry_.loaded_plugin_versions();
+  c.clock = clock;
+  for (const auto& [n, d] : domains_) {
+    const auto u = d->state();
+    c.domains.push_back({n, d->method(), std::vector<Real>(u.begin(), u.end()), d->checkpoint_extra()});
+  }
+  if (coupling_) c.coupling = coupling_->checkpoint();
+  return c;
+}
+
+void Simulation::restore(const Checkpoint& c) {
+  auto bad = [&](const std::string& what) { return CheckpointError("checkpoint: error: " + what); };
+  if (c.domains.size() != domains_.size())
+    throw bad(fmt::format("it holds {} domains, the scene has {}", c.domains.size(), domains_.size()));
+  for (std::size_t k = 0; k < domains_.size(); ++k) {
+    const auto& [n, d] = domains_[k];
+    const auto& cd = c.domains[k];
+    auto u = d->state();
+    if (cd.name != n || cd.method != d->method() || cd.state.size() != u.size())
+      throw bad(fmt::format("domain {} is '{}' ({}, {} values) in the checkpoint but '{}' ({}, {} values) in the scene",
+                            k + 1, cd.name, cd.method, cd.state.size(), n, d->method(), u.size()));
+    std::copy(cd.state.begin(), cd.state.end(), u.begin());
+    try {
+      d->restore(c.clock.t, cd.extra);
+    } catch (const std::invalid_argument& e) {
+      throw bad(fmt::format("domain '{}': {}", n, e.what()));
+    }
+  }
+  if (coupling_) {
+    try {
+      coupling_->restore(c.coupling);
+    } catch (const std::invalid_argument& e) {
+      throw bad(e.what());
+    }
+  } else if (!c.coupling.empty()) {
+    throw bad("it holds coupling data but the scene has no coupling");
+  }
+}
+
+RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
   const Params run = scene_.run();
   const Real end_time = run.real("end_time");
   const Real cfl = run.real("cfl");
   const auto max_steps = static_cast<std::size_t>(run.integer("max_steps"));
   const Real output_every = run.real("output_every");
+  const Real checkpoint_every = run.real("checkpoint_every");
+  const double checkpoint_wall = run.real("checkpoint_wall_interval");
+  const auto checkpoint_keep = static_cast<std::size_t>(run.integer("checkpoint_keep"));
   Integrator integrator(*time_scheme_from_string(run.string("integrator")));
+  if (coupling_) coupling_->limit_fv_steps(max_steps);
 
   std::vector<Domain*> ptrs;
   std::vector<std::string> names;
@@ -131,13 +191,55 @@ RunResult Simulation::run(const RunOptions& opt) {
 
   RunResult r;
   for (auto* d : ptrs) r.points += d->points();
-  const Totals t0 = totals();
+  constexpr Real never = std::numeric_limits<Real>::infinity();
+  CheckpointClock clock;
+  clock.initial = totals();
+  clock.next_output = output_every > 0 ? output_every : never;
+  clock.next_checkpoint = checkpoint_every > 0 ? checkpoint_every : never;
+  if (ctl.restart) {
+    restore(*ctl.restart);
+    const CheckpointClock& k = ctl.restart->clock;
+    clock = k;
+    clock.segments = k.segments + 1;
+    // Intervals changed at the restart take effect from the restart time.
+    if (!(output_every > 0)) clock.next_output = never;
+    else if (!std::isfinite(k.next_output)) clock.next_output = k.t + output_every;
+    if (!(checkpoint_every > 0)) clock.next_checkpoint = never;
+    else if (!std::isfinite(k.next_checkpoint)) clock.next_checkpoint = k.t + checkpoint_every;
+    log().info("restarted from {} at t = {:.6g} s, step {}", ctl.restart_file.string(), k.t, k.steps);
+  }
+  const Totals t0 = clock.initial;
+  r.steps = clock.steps;
   const auto start = Clock::now();
   auto last_progress = start;
-  Real t = 0;
-  std::size_t snapshot = 0;
-  Real next_output = output_every > 0 ? output_every : std::numeric_limits<Real>::infinity();
+  auto last_checkpoint_wall = start;
+  Real t = clock.t;
+  const Real t_start = t;
+  std::size_t snapshot = clock.snapshot;
+  Real next_output = clock.next_output;
+  Real next_checkpoint = clock.next_checkpoint;
   const Real t_tol = 1e-12 * end_time;
+  const double wall_before = clock.wall_time_s;
+
+  auto write_checkpoint_now = [&] {
+    if (!opt.write_files) return;
+    CheckpointClock k = clock;
+    k.t = t;
+    k.steps = r.steps;
+    k.snapshot = snapshot;
+    k.next_output = next_output;
+    k.next_checkpoint = next_checkpoint;
+    k.wall_time_s = wall_before + seconds_since(start);
+    const auto file = opt.output_dir / checkpoint_file_name(r.steps);
+    write_checkpoint(file, checkpoint(k));
+    r.checkpoints.push_back(file);
+    auto all = list_checkpoints(opt.output_dir);
+    for (std::size_t i = 0; i + checkpoint_keep < all.size(); ++i) {
+      std::error_code ec;
+      std::filesystem::remove(all[i], ec);
+    }
+    log().debug("checkpoint {} at t = {:.6g} s", file.string(), t);
+  };
 
   auto write_profile = [&](const std::string& file) {
     if (opt.write_files) write_file_atomic(opt.output_dir / file, samples_csv(samples(), ctx_.eos));
@@ -158,7 +260,12 @@ RunResult Simulation::run(const RunOptions& opt) {
   };
   save_good();
 
+  auto interrupted = [&] { return ctl.interrupt && ctl.interrupt->load() != 0; };
   while (!r.failure && t < end_time - t_tol) {
+    if (interrupted()) {
+      r.signal = ctl.interrupt->load();
+      break;
+    }
     if (r.steps >= max_steps) {
       r.failure = StepFailure{"", Failure{fmt::format("run.max_steps = {} reached before end_time", max_steps)}};
       break;
@@ -190,20 +297,36 @@ RunResult Simulation::run(const RunOptions& opt) {
     save_good();
     if (t >= next_output - t_tol) {
       write_profile(fmt::format("profile_{:04d}.csv", snapshot++));
-      next_output += output_every;
+      while (next_output <= t + t_tol) next_output += output_every;
+    }
+    const bool checkpoint_due = t >= next_checkpoint - t_tol;
+    if (checkpoint_due) while (next_checkpoint <= t + t_tol) next_checkpoint += checkpoint_every;
+    if (checkpoint_due || (checkpoint_wall > 0 && seconds_since(last_checkpoint_wall) >= checkpoint_wall)) {
+      write_checkpoint_now();
+      last_checkpoint_wall = Clock::now();
     }
     if (opt.progress && seconds_since(last_progress) > 2.0) {
       last_progress = Clock::now();
       const double el = seconds_since(start);
-      const double eta = t > 0 ? el * (end_time - t) / t : 0.0;
+      const double eta = t > t_start ? el * (end_time - t) / (t - t_start) : 0.0;
       log().info("t = {:.4g} s ({:.1f} %), step {}, dt = {:.3g} s, elapsed {:.1f} s, ETA {:.1f} s", t,
                  100.0 * t / end_time, r.steps, dt, el, eta);
     }
   }
+  if (r.signal && !r.failure) {
+    // At a step boundary: the current state is a good one, and the run can continue from it.
+    try {
+      write_checkpoint_now();
+    } catch (const std::exception& e) {
+      log().error("could not write the checkpoint of the interrupted run: {}", e.what());
+    }
+    log().warn("interrupted by {} at t = {:.6g} s, step {}{}", signal_name(r.signal), t, r.steps,
+               r.checkpoints.empty() ? "" : "; continue with --restart " + r.checkpoints.back().string());
+  }
   r.wall_time_s = seconds_since(start);
   r.end_time = t;
   r.failure_time = t;
-  r.exit_code = r.failure ? 3 : 0;
+  r.exit_code = r.failure ? 3 : r.signal ? 128 + r.signal : 0;
   if (r.failure) log().error("numerical failure: {}", describe_failure(*r.failure, r.steps, t));
 
   bool rolled_back = false;
@@ -253,8 +376,20 @@ RunResult Simulation::run(const RunOptions& opt) {
     nlohmann::json j;
     j["pelton_version"] = PELTON_VERSION_STRING;
     j["scene"] = scene_.file();
-    j["status"] = r.failure ? "failed" : "ok";
+    j["status"] = r.failure ? "failed" : r.signal ? "interrupted" : "ok";
     j["wall_time_s"] = r.wall_time_s;
+    j["wall_time_total_s"] = wall_before + r.wall_time_s;
+    j["segments"] = clock.segments;
+    if (ctl.restart) j["restarted_from"] = {{"file", ctl.restart_file.string()}, {"time", t_start}};
+    std::vector<std::string> ckpts;
+    for (const auto& c : r.checkpoints) ckpts.push_back(c.filename().string());
+    j["checkpoints"] = ckpts;
+    if (r.signal)
+      j["interrupted"] = {{"signal", r.signal},
+                          {"name", signal_name(r.signal)},
+                          {"time", t},
+                          {"step", r.steps},
+                          {"checkpoint", r.checkpoints.empty() ? "" : r.checkpoints.back().filename().string()}};
     j["steps"] = r.steps;
     j["end_time"] = t;
     j["requested_end_time"] = end_time;

@@ -98,7 +98,8 @@ TEST(Scene, DidYouMeanForKeyChoiceAndComponent) {
   ASSERT_EQ(e.size(), 4u);
   EXPECT_EQ(e[0], "scene.toml:1:1: error: missing required key run.end_time (real: simulated end time (s))");
   EXPECT_EQ(e[1],
-            "scene.toml:2:1: error: unknown key run.end_tme; did you mean 'end_time'? valid: cfl, dimension, end_time, "
+            "scene.toml:2:1: error: unknown key run.end_tme; did you mean 'end_time'? valid: cfl, checkpoint_every, "
+            "checkpoint_keep, checkpoint_wall_interval, dimension, end_time, "
             "integrator, max_steps, output_every");
   EXPECT_EQ(e[2],
             "scene.toml:3:14: error: invalid choice 'ssp_rk3' for run.integrator; did you mean 'ssp-rk3'? valid: euler, "

@@ -5,6 +5,7 @@
 // step it exchanges data and advances the domains (global step or FV sub-cycling).
 #include <memory>
 #include <optional>
+#include <span>
 #include <string>
 #include <utility>
 #include <vector>
@@ -44,6 +45,16 @@ class CouplingManager {
   /// Samples of a domain with norm weights of the composite solution (particles: w_bar).
   [[nodiscard]] Samples samples(const std::string& domain) const;
   [[nodiscard]] const CouplingStats& stats() const;
+  /// run.max_steps for the FV side too: sub-cycling fails (before stepping) when the FV
+  /// steps of the run would exceed it, instead of running practically for ever.
+  void limit_fv_steps(std::size_t max_steps);
+
+  /// What a restart needs besides the domains' own checkpoints (the particle geometry of
+  /// the last re-tag, counters).
+  [[nodiscard]] std::vector<Real> checkpoint() const;
+  /// After every domain was restored: tags, weights, overlap and ghost values as they were.
+  /// Throws std::invalid_argument for data that does not fit.
+  void restore(std::span<const Real> data);
 
  private:
   struct Impl;

@@ -7,6 +7,7 @@
 #include <memory>
 #include <optional>
 #include <span>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -141,6 +142,18 @@ class Domain {
   [[nodiscard]] virtual Real stable_dt(Real cfl) const = 0;
   /// After each complete step (e.g. re-sort particles, rebuild cell lists).
   virtual void end_step(Real /*t*/) {}
+
+  // --- checkpoint and restart (bit-identical) ----------------------------------------------
+  /// What, besides state(), the domain's future depends on and cannot be recomputed from
+  /// state() alone (e.g. the positions at which a reused neighbour list was built: a fresh
+  /// search would order the pairs differently and change the sums in the last bits).
+  [[nodiscard]] virtual std::vector<Real> checkpoint_extra() const { return {}; }
+  /// Called at a step boundary after state() was overwritten with a checkpoint's values:
+  /// rebuild everything derived exactly as it was when checkpoint_extra() was taken.
+  virtual void restore(Real t, std::span<const Real> extra) {
+    if (!extra.empty()) throw std::invalid_argument("restore: this domain keeps no checkpoint extras");
+    state_changed(t);
+  }
 
   // --- diagnostics -----------------------------------------------------------------------
   [[nodiscard]] virtual Totals totals() const = 0;

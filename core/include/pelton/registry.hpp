@@ -67,6 +67,8 @@ class Registry {
   std::string load_library(const std::filesystem::path& lib);
   /// Names of the plugin libraries loaded so far, in load order.
   [[nodiscard]] std::vector<std::string> loaded_plugins() const;
+  /// (plugin, version) of the libraries loaded so far, in load order.
+  [[nodiscard]] std::vector<std::pair<std::string, std::string>> loaded_plugin_versions() const;
   /// Paths of the libraries loaded so far.
   [[nodiscard]] std::vector<std::filesystem::path> loaded_libraries() const;
 

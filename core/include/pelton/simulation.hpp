@@ -2,12 +2,14 @@
 // The run loop: builds the domains of a validated scene, advances them to run.end_time
 // (through the CouplingManager when domains overlap), checks the state every step, and
 // writes outputs (final.csv, summary.json) into the output folder.
+#include <atomic>
 #include <filesystem>
 #include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "pelton/checkpoint.hpp"
 #include "pelton/coupling.hpp"
 #include "pelton/integrator.hpp"
 #include "pelton/registry.hpp"
@@ -21,12 +23,24 @@ struct RunOptions {
   bool write_files = true;
 };
 
+/// Where a run starts and what may stop it. Kept apart from RunOptions so that the
+/// designated initialisers callers write for RunOptions stay complete.
+struct RunControl {
+  /// Continue from this checkpoint (checked against the scene with restart_mismatches()).
+  std::shared_ptr<const Checkpoint> restart;
+  std::filesystem::path restart_file;  ///< where `restart` came from, for the summary
+  /// Set (to the signal number) by a signal handler: the run stops at the end of the
+  /// current step, writes a checkpoint, final.csv and summary.json ("interrupted") and
+  /// returns exit code 128 + signal.
+  const std::atomic<int>* interrupt = nullptr;
+};
+
 struct ErrorNorms {
   Real L1 = 0, L2 = 0, Linf = 0;
 };
 
 struct RunResult {
-  int exit_code = 0;  ///< 0 ok, 3 numerical failure
+  int exit_code = 0;  ///< 0 ok, 3 numerical failure, 128 + signal when interrupted
   std::size_t steps = 0;
   Real end_time = 0;       ///< time of the state in final.csv (the last good one on failure)
   Real failure_time = 0;   ///< time at which the failing step started
@@ -36,13 +50,15 @@ struct RunResult {
   Real mass_drift = 0, momentum_drift = 0;
   std::size_t points = 0;
   std::optional<CouplingStats> coupling;
+  int signal = 0;  ///< the signal that interrupted the run (0: not interrupted)
+  std::vector<std::filesystem::path> checkpoints;  ///< written by this run, in order
 };
 
 class Simulation {
  public:
   Simulation(const Scene& scene, Registry& registry);
   ~Simulation();
-  RunResult run(const RunOptions& options);
+  RunResult run(const RunOptions& options, const RunControl& control = {});
 
   /// Built domains, by scene order (for tests).
   [[nodiscard]] const std::vector<std::pair<std::string, std::shared_ptr<Domain>>>& domains() const {
@@ -51,6 +67,12 @@ class Simulation {
   /// Samples of every domain with composite norm weights, for output and error norms.
   [[nodiscard]] std::vector<std::pair<std::string, Samples>> samples() const;
   [[nodiscard]] Totals totals() const;
+
+  /// Everything needed to continue from the current state (at a step boundary).
+  [[nodiscard]] Checkpoint checkpoint(const CheckpointClock& clock) const;
+  /// Puts every domain and the coupling into the checkpoint's state. Throws
+  /// CheckpointError when the checkpoint's domains do not fit this scene.
+  void restore(const Checkpoint& c);
 
  private:
   const Scene& scene_;

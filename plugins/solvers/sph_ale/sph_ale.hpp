@@ -58,9 +58,12 @@ struct Settings {
 struct Lattice {
   std::array<Index, 3> count{1, 1, 1};
   std::array<Real, 3> spacing{1, 1, 1};
+  /// Saturates at the largest Index instead of overflowing (absurd scenes are refused
+  /// on this number, so it must not wrap around to a small one).
   [[nodiscard]] Index total(int dim) const {
     Index t = 1;
-    for (int d = 0; d < dim; ++d) t *= count[d];
+    for (int d = 0; d < dim; ++d)
+      if (__builtin_mul_overflow(t, count[d], &t)) return std::numeric_limits<Index>::max();
     return t;
   }
 };
@@ -70,7 +73,9 @@ inline Lattice make_lattice(int dim, const Box& b, Index particles) {
   const Real dx = (b.upper[0] - b.lower[0]) / static_cast<Real>(particles);
   for (int d = 0; d < dim; ++d) {
     const Real len = b.upper[d] - b.lower[d];
-    l.count[d] = d == 0 ? particles : std::max<Index>(1, std::llround(len / dx));
+    // llround of a ratio beyond the Index range is undefined: clamp it first.
+    const Real ratio = std::clamp<Real>(len / dx, 1.0, 0.5 * static_cast<Real>(std::numeric_limits<Index>::max()));
+    l.count[d] = d == 0 ? particles : std::max<Index>(1, std::llround(ratio));
     l.spacing[d] = len / static_cast<Real>(l.count[d]);
   }
   return l;
@@ -268,6 +273,32 @@ class SphAle final : public Domain, public ParticleCoupling {
         }
       }
     if (moved) state_changed(t);
+  }
+
+  /// The positions of the last neighbour search while its candidates are being reused:
+  /// the pair order (hence every sum, to the last bit) depends on them.
+  [[nodiscard]] std::vector<Real> checkpoint_extra() const override {
+    if (!candidates_valid_) return {};
+    return x_ref_;
+  }
+
+  void restore(Real t, std::span<const Real> extra) override {
+    if (!extra.empty()) {
+      if (extra.size() != n_ * D)
+        throw std::invalid_argument("sph-ale: checkpoint holds " + std::to_string(extra.size()) +
+                                    " reference positions for " + std::to_string(n_ * D));
+      // Redo that search at those positions (it depends on nothing else), then come
+      // back to the current ones: the candidates are reused from there, as they were.
+      const std::vector<Real> now(state_.begin(), state_.begin() + static_cast<std::ptrdiff_t>(n_ * D));
+      std::copy(extra.begin(), extra.end(), state_.begin());
+      candidates_valid_ = false;
+      update_primitives();
+      build_geometry();
+      std::copy(now.begin(), now.end(), state_.begin());
+    } else {
+      candidates_valid_ = false;
+    }
+    state_changed(t);
   }
 
   [[nodiscard]] Totals totals() const override {

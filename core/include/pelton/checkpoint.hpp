@@ -1,0 +1,84 @@
+#pragma once
+// Checkpoints: everything a run needs to continue bit-for-bit where it stopped (every
+// domain's evolved state and the derived data its future depends on, the coupling's
+// geometry key, the clock), plus what it was made with (the validated scene, the plugin
+// versions), so that a restart with a different scene or build is refused clearly.
+//
+// File layout (docs/checkpoints.md): a text line "PELTON-CHECKPOINT <format>", a line with
+// the byte length of a JSON header, the header, then the arrays as raw IEEE-754 doubles
+// in the byte order the header names, checked by a 64-bit FNV-1a hash of the payload.
+#include <filesystem>
+#include <limits>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <utility>
+#include <vector>
+
+#include "pelton/domain.hpp"
+#include "pelton/types.hpp"
+
+namespace pelton {
+
+class Scene;
+
+/// A checkpoint that cannot be read or does not fit the scene; the message names the file.
+class CheckpointError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+inline constexpr int checkpoint_format = 1;
+
+/// The run loop's clock and counters at the checkpoint.
+struct CheckpointClock {
+  Real t = 0;
+  std::size_t steps = 0;
+  std::size_t snapshot = 0;  ///< index of the next profile_NNNN.csv
+  Real next_output = std::numeric_limits<Real>::infinity();
+  Real next_checkpoint = std::numeric_limits<Real>::infinity();
+  double wall_time_s = 0;  ///< wall time of the run so far, over all its segments
+  std::size_t segments = 1;  ///< 1 + number of restarts behind this checkpoint
+  Totals initial;            ///< totals at t = 0, so that drifts stay relative to the start
+};
+
+struct Checkpoint {
+  struct DomainData {
+    std::string name, method;
+    std::vector<Real> state;  ///< Domain::state()
+    std::vector<Real> extra;  ///< Domain::checkpoint_extra()
+  };
+  std::string pelton_version;
+  std::string scene_file;
+  /// The validated scene, every key with its value (defaults included): dotted key -> TOML.
+  std::vector<std::pair<std::string, std::string>> scene;
+  std::vector<std::pair<std::string, std::string>> plugins;  ///< plugin -> version
+  CheckpointClock clock;
+  std::vector<DomainData> domains;
+  std::vector<Real> coupling;  ///< CouplingManager::checkpoint()
+};
+
+/// Atomic (temporary file + rename). Throws std::runtime_error when the file cannot be written.
+void write_checkpoint(const std::filesystem::path& file, const Checkpoint& c);
+/// Throws CheckpointError for a missing, truncated, corrupted or foreign file.
+[[nodiscard]] Checkpoint read_checkpoint(const std::filesystem::path& file);
+
+/// `path` itself if it is a file; for a folder, its checkpoint with the highest step.
+/// Throws CheckpointError when there is none.
+[[nodiscard]] std::filesystem::path find_checkpoint(const std::filesystem::path& path);
+/// checkpoint_<step>.ckpt
+[[nodiscard]] std::string checkpoint_file_name(std::size_t step);
+/// The checkpoints in `dir`, oldest (lowest step) first.
+[[nodiscard]] std::vector<std::filesystem::path> list_checkpoints(const std::filesystem::path& dir);
+
+/// Every key of the validated scene with its value as TOML, in a stable order.
+[[nodiscard]] std::vector<std::pair<std::string, std::string>> scene_values(const Scene& scene);
+/// Keys a restart may change: how long to run and what to write (run.end_time,
+/// run.max_steps, run.output_every, run.checkpoint_*). Everything else is physics.
+[[nodiscard]] bool restart_may_change(std::string_view key);
+/// Why `c` cannot continue `scene` with these plugins: one line per difference (scene keys
+/// with both values, plugin versions, Pelton version); empty when the restart is exact.
+[[nodiscard]] std::vector<std::string> restart_mismatches(
+    const Checkpoint& c, const Scene& scene, const std::vector<std::pair<std::string, std::string>>& plugins);
+
+}  // namespace pelton

@@ -1,0 +1,292 @@
+#include "pelton/checkpoint.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <bit>
+#include <charconv>
+#include <cstdint>
+#include <cstring>
+#include <fstream>
+#include <map>
+#include <optional>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "params_impl.hpp"
+#include "pelton/output.hpp"
+#include "pelton/scene.hpp"
+#include "pelton/version.hpp"
+
+namespace pelton {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr std::string_view kMagic = "PELTON-CHECKPOINT";
+constexpr std::string_view kPrefix = "checkpoint_";
+constexpr std::string_view kSuffix = ".ckpt";
+
+std::uint64_t fnv1a(std::string_view bytes) {
+  std::uint64_t h = 14695981039346656037ULL;
+  for (const char c : bytes) {
+    h ^= static_cast<unsigned char>(c);
+    h *= 1099511628211ULL;
+  }
+  return h;
+}
+
+const char* byte_order() { return std::endian::native == std::endian::little ? "little" : "big"; }
+
+void append(std::string& out, const std::vector<Real>& v) {
+  const auto* p = reinterpret_cast<const char*>(v.data());  // raw bytes: bit-exact doubles
+  out.append(p, v.size() * sizeof(Real));
+}
+
+nlohmann::json pairs_json(const std::vector<std::pair<std::string, std::string>>& kv) {
+  nlohmann::json a = nlohmann::json::array();
+  for (const auto& [k, v] : kv) a.push_back({k, v});
+  return a;
+}
+
+std::vector<std::pair<std::string, std::string>> pairs_from(const nlohmann::json& a) {
+  std::vector<std::pair<std::string, std::string>> out;
+  for (const auto& e : a) out.emplace_back(e.at(0).get<std::string>(), e.at(1).get<std::string>());
+  return out;
+}
+
+void flatten(const toml::table& t, const std::string& prefix, std::vector<std::pair<std::string, std::string>>& out) {
+  for (const auto& [k, node] : t) {
+    const std::string key = prefix.empty() ? std::string(k.str()) : prefix + "." + std::string(k.str());
+    if (const auto* sub = node.as_table()) {
+      flatten(*sub, key, out);
+      continue;
+    }
+    std::ostringstream os;
+    node.visit([&](const auto& v) { os << v; });
+    out.emplace_back(key, os.str());
+  }
+}
+
+std::optional<std::size_t> step_of(const fs::path& p) {
+  const std::string name = p.filename().string();
+  if (name.size() <= kPrefix.size() + kSuffix.size() || !name.starts_with(kPrefix) || !name.ends_with(kSuffix))
+    return std::nullopt;
+  const std::string_view digits(name.data() + kPrefix.size(), name.size() - kPrefix.size() - kSuffix.size());
+  std::size_t step = 0;
+  const auto [end, ec] = std::from_chars(digits.data(), digits.data() + digits.size(), step);
+  if (ec != std::errc{} || end != digits.data() + digits.size()) return std::nullopt;
+  return step;
+}
+
+}  // namespace
+
+std::string checkpoint_file_name(std::size_t step) { return fmt::format("{}{:09d}{}", kPrefix, step, kSuffix); }
+
+void write_checkpoint(const fs::path& file, const Checkpoint& c) {
+  std::string payload;
+  nlohmann::json doms = nlohmann::json::array();
+  for (const auto& d : c.domains) {
+    doms.push_back({{"name", d.name}, {"method", d.method}, {"state", d.state.size()}, {"extra", d.extra.size()}});
+    append(payload, d.state);
+    append(payload, d.extra);
+  }
+  append(payload, c.coupling);
+
+  const auto& k = c.clock;
+  nlohmann::json h;
+  h["format"] = checkpoint_format;
+  h["pelton_version"] = c.pelton_version;
+  h["scene_file"] = c.scene_file;
+  h["scene"] = pairs_json(c.scene);
+  h["plugins"] = pairs_json(c.plugins);
+  // Reals of the clock go through the payload's bit pattern, not decimal text.
+  h["clock"] = {{"t", std::bit_cast<std::uint64_t>(k.t)},
+                {"t_readable", k.t},
+                {"steps", k.steps},
+                {"snapshot", k.snapshot},
+                {"next_output", std::bit_cast<std::uint64_t>(k.next_output)},
+                {"next_checkpoint", std::bit_cast<std::uint64_t>(k.next_checkpoint)},
+                {"wall_time_s", k.wall_time_s},
+                {"segments", k.segments},
+                {"initial_mass", std::bit_cast<std::uint64_t>(k.initial.mass)},
+                {"initial_momentum",
+                 {std::bit_cast<std::uint64_t>(k.initial.momentum[0]), std::bit_cast<std::uint64_t>(k.initial.momentum[1]),
+                  std::bit_cast<std::uint64_t>(k.initial.momentum[2])}}};
+  h["domains"] = doms;
+  h["coupling"] = c.coupling.size();
+  h["byte_order"] = byte_order();
+  h["real_bytes"] = sizeof(Real);
+  h["payload_bytes"] = payload.size();
+  h["payload_fnv1a64"] = fmt::format("{:016x}", fnv1a(payload));
+  const std::string header = h.dump(1);
+  std::string out = fmt::format("{} {}\n{}\n", kMagic, checkpoint_format, header.size());
+  out += header;
+  out += '\n';
+  out += payload;
+  write_file_atomic(file, out);
+}
+
+Checkpoint read_checkpoint(const fs::path& file) {
+  const std::string name = file.string();
+  auto fail = [&](const std::string& what) -> CheckpointError {
+    return CheckpointError(fmt::format("{}: error: {}", name, what));
+  };
+  std::error_code ec;
+  if (!fs::is_regular_file(file, ec)) throw fail("no such checkpoint file");
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw fail("cannot be read");
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+
+  const std::string expected_magic = fmt::format("{} {}\n", kMagic, checkpoint_format);
+  if (!bytes.starts_with(kMagic))
+    throw fail(fmt::format("not a Pelton checkpoint (it does not start with '{}')", kMagic));
+  if (!bytes.starts_with(expected_magic)) {
+    const auto eol = bytes.find('\n');
+    throw fail(fmt::format("checkpoint format '{}' is not supported (this Pelton reads format {})",
+                           bytes.substr(kMagic.size() + 1, std::min<std::size_t>(eol, 40) - kMagic.size() - 1),
+                           checkpoint_format));
+  }
+  std::size_t pos = expected_magic.size();
+  const auto eol = bytes.find('\n', pos);
+  std::size_t header_len = 0;
+  if (eol == std::string::npos ||
+      std::from_chars(bytes.data() + pos, bytes.data() + eol, header_len).ptr != bytes.data() + eol ||
+      header_len > bytes.size() - eol - 1)
+    throw fail("truncated or corrupted (bad header length)");
+  pos = eol + 1;
+  nlohmann::json h;
+  try {
+    h = nlohmann::json::parse(bytes.substr(pos, header_len));
+  } catch (const nlohmann::json::exception& e) {
+    throw fail(fmt::format("header is not valid JSON ({})", e.what()));
+  }
+  pos += header_len + 1;
+  if (pos > bytes.size()) throw fail("truncated (no payload)");
+  const std::string_view payload(bytes.data() + pos, bytes.size() - pos);
+
+  Checkpoint c;
+  try {
+    if (h.at("byte_order").get<std::string>() != byte_order())
+      throw fail(fmt::format("written on a {}-endian machine; this one is {}-endian",
+                             h.at("byte_order").get<std::string>(), byte_order()));
+    if (h.at("real_bytes").get<std::size_t>() != sizeof(Real))
+      throw fail(fmt::format("reals of {} bytes; this build uses {}", h.at("real_bytes").get<std::size_t>(), sizeof(Real)));
+    if (h.at("payload_bytes").get<std::size_t>() != payload.size())
+      throw fail(fmt::format("truncated or corrupted: payload of {} bytes, the header says {}", payload.size(),
+                             h.at("payload_bytes").get<std::size_t>()));
+    if (h.at("payload_fnv1a64").get<std::string>() != fmt::format("{:016x}", fnv1a(payload)))
+      throw fail("corrupted: the payload's checksum does not match the header");
+    c.pelton_version = h.at("pelton_version").get<std::string>();
+    c.scene_file = h.at("scene_file").get<std::string>();
+    c.scene = pairs_from(h.at("scene"));
+    c.plugins = pairs_from(h.at("plugins"));
+    const auto& k = h.at("clock");
+    auto real = [&](const nlohmann::json& v) { return std::bit_cast<Real>(v.get<std::uint64_t>()); };
+    c.clock.t = real(k.at("t"));
+    c.clock.steps = k.at("steps").get<std::size_t>();
+    c.clock.snapshot = k.at("snapshot").get<std::size_t>();
+    c.clock.next_output = real(k.at("next_output"));
+    c.clock.next_checkpoint = real(k.at("next_checkpoint"));
+    c.clock.wall_time_s = k.at("wall_time_s").get<double>();
+    c.clock.segments = k.at("segments").get<std::size_t>();
+    c.clock.initial.mass = real(k.at("initial_mass"));
+    for (std::size_t d = 0; d < 3; ++d) c.clock.initial.momentum[d] = real(k.at("initial_momentum").at(d));
+
+    std::size_t off = 0;
+    auto take = [&](std::size_t n, std::vector<Real>& v) {
+      if (n > (payload.size() - off) / sizeof(Real)) throw fail("corrupted: array sizes exceed the payload");
+      v.resize(n);
+      std::memcpy(v.data(), payload.data() + off, n * sizeof(Real));
+      off += n * sizeof(Real);
+    };
+    for (const auto& d : h.at("domains")) {
+      Checkpoint::DomainData dd;
+      dd.name = d.at("name").get<std::string>();
+      dd.method = d.at("method").get<std::string>();
+      take(d.at("state").get<std::size_t>(), dd.state);
+      take(d.at("extra").get<std::size_t>(), dd.extra);
+      c.domains.push_back(std::move(dd));
+    }
+    take(h.at("coupling").get<std::size_t>(), c.coupling);
+    if (off != payload.size()) throw fail("corrupted: payload longer than its arrays");
+  } catch (const nlohmann::json::exception& e) {
+    throw fail(fmt::format("header lacks a field or has a wrong type ({})", e.what()));
+  }
+  return c;
+}
+
+std::vector<fs::path> list_checkpoints(const fs::path& dir) {
+  std::vector<std::pair<std::size_t, fs::path>> found;
+  std::error_code ec;
+  for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec))
+    if (auto s = step_of(it->path()); s && it->is_regular_file(ec)) found.emplace_back(*s, it->path());
+  std::sort(found.begin(), found.end());
+  std::vector<fs::path> out;
+  for (auto& [s, p] : found) out.push_back(std::move(p));
+  return out;
+}
+
+fs::path find_checkpoint(const fs::path& path) {
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) {
+    const auto all = list_checkpoints(path);
+    if (all.empty())
+      throw CheckpointError(fmt::format("{}: error: no checkpoint ({}NNNNNNNNN{}) in this folder", path.string(),
+                                        kPrefix, kSuffix));
+    return all.back();
+  }
+  if (!fs::exists(path, ec)) throw CheckpointError(fmt::format("{}: error: no such checkpoint file or folder", path.string()));
+  return path;
+}
+
+std::vector<std::pair<std::string, std::string>> scene_values(const Scene& scene) {
+  std::vector<std::pair<std::string, std::string>> out;
+  flatten(scene.root().impl().values, "", out);
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+bool restart_may_change(std::string_view key) {
+  static constexpr std::string_view free_keys[] = {"run.end_time", "run.max_steps", "run.output_every"};
+  for (auto k : free_keys)
+    if (key == k) return true;
+  return key.starts_with("run.checkpoint_");
+}
+
+std::vector<std::string> restart_mismatches(const Checkpoint& c, const Scene& scene,
+                                            const std::vector<std::pair<std::string, std::string>>& plugins) {
+  std::vector<std::string> out;
+  const std::map<std::string, std::string> then(c.scene.begin(), c.scene.end());
+  std::map<std::string, std::string> now;
+  for (auto& [k, v] : scene_values(scene)) now.emplace(k, v);
+  for (const auto& [k, v] : then) {
+    if (restart_may_change(k)) continue;
+    const auto it = now.find(k);
+    if (it == now.end())
+      out.push_back(fmt::format("scene key {} = {} in the checkpoint is not in the scene", k, v));
+    else if (it->second != v)
+      out.push_back(fmt::format("scene key {}: the checkpoint was made with {}, the scene says {}", k, v, it->second));
+  }
+  for (const auto& [k, v] : now)
+    if (!restart_may_change(k) && !then.contains(k))
+      out.push_back(fmt::format("scene key {} = {} is not in the checkpoint's scene", k, v));
+  const std::map<std::string, std::string> p_then(c.plugins.begin(), c.plugins.end());
+  const std::map<std::string, std::string> p_now(plugins.begin(), plugins.end());
+  for (const auto& [p, v] : p_then) {
+    const auto it = p_now.find(p);
+    if (it == p_now.end())
+      out.push_back(fmt::format("plugin {} {} made the checkpoint but is not used now", p, v));
+    else if (it->second != v)
+      out.push_back(fmt::format("plugin {}: the checkpoint was made with version {}, version {} is loaded", p, v, it->second));
+  }
+  for (const auto& [p, v] : p_now)
+    if (!p_then.contains(p)) out.push_back(fmt::format("plugin {} {} is used now but not by the checkpoint", p, v));
+  if (c.pelton_version != PELTON_VERSION_STRING)
+    out.push_back(fmt::format("the checkpoint was made by Pelton {}, this is Pelton {}", c.pelton_version,
+                              PELTON_VERSION_STRING));
+  return out;
+}
+
+}  // namespace pelton
