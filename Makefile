@@ -1,7 +1,8 @@
 # Thin wrapper around CMake. The two commands of the README:
 #   make run    install what is missing, build, run the coupled shock tube (results + plot)
 #   make test   install what is missing, build, run the whole test suite (also under
-#               AddressSanitizer + UndefinedBehaviorSanitizer) and the out-of-tree plugin check
+#               AddressSanitizer + UndefinedBehaviorSanitizer), the out-of-tree plugin check,
+#               every benchmark once briefly, and the scene fuzzer for a minute
 BUILD ?= build
 BUILD_SAN ?= build-sanitize
 JOBS ?= $(shell nproc)
@@ -9,13 +10,13 @@ PELTON = $(BUILD)/bin/pelton --log-level warn
 RESULTS ?= results
 PYTHON ?= /usr/bin/python3
 
-.PHONY: deps build run test check sanitize template fuzz clean
+.PHONY: deps build run test check bench-smoke sanitize template fuzz clean
 
 deps:
 	@.ci/install-deps
 
 build: deps
-	cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release
+	cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release -DPELTON_BUILD_BENCHMARKS=ON
 	cmake --build $(BUILD) -j $(JOBS)
 
 # The paper's coupled shock tube (800 particles + 200 FV cells) beside the SPH-only runs
@@ -35,6 +36,11 @@ run: build
 check: build
 	ctest --test-dir $(BUILD) --output-on-failure -j $(JOBS)
 
+# Each benchmark program once on its smallest sizes, so that they keep building and running
+# (the numbers of docs/performance.md come from full runs, by hand).
+bench-smoke: build
+	cmake --build $(BUILD) --target bench_smoke
+
 sanitize: deps
 	cmake -S . -B $(BUILD_SAN) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DPELTON_SANITIZE=ON
 	cmake --build $(BUILD_SAN) -j $(JOBS)
@@ -50,7 +56,7 @@ template: build
 fuzz: deps
 	.ci/fuzz 60
 
-test: check template sanitize
+test: check bench-smoke template sanitize fuzz
 
 clean:
 	rm -rf $(BUILD) $(BUILD_SAN) $(RESULTS)
