@@ -22,6 +22,7 @@
 #include "pelton/scene.hpp"
 #include "pelton/simulation.hpp"
 #include "pelton/version.hpp"
+#include "explain.hpp"
 #include "study_command.hpp"
 
 namespace fs = std::filesystem;
@@ -82,9 +83,14 @@ void install_signal_handlers() {
 }
 
 int cmd_run(const std::string& scene_file, const std::vector<std::string>& sets, std::string output,
-            bool progress, const std::string& restart) {
+            bool progress, const std::string& restart, bool explain) {
   Registry reg(Registry::default_search_path());
   const Scene scene = Scene::load(scene_file, parse_overrides(sets), reg);
+  if (explain) {
+    const Simulation sim(scene, reg);
+    explain_run(scene, reg, sim, std::cout);
+    return kOk;
+  }
   RunOptions opt;
   RunControl ctl;
   if (!restart.empty()) {
@@ -270,6 +276,8 @@ int main(int argc, char** argv) {
   run->add_option("-o,--output", output, "output folder");
   run->add_flag("--no-progress", no_progress, "no progress line");
   std::string restart;
+  bool explain = false;
+  run->add_flag("--explain", explain, "print what the scene loads and allocates, and why; run nothing");
   run->add_option("--restart", restart,
                   "continue from a checkpoint file, or from the newest checkpoint in a folder (default output: its folder)");
 
@@ -307,7 +315,7 @@ int main(int argc, char** argv) {
   }
   try {
     if (study_action) return study_action();
-    if (*run) return cmd_run(scene_file, sets, output, !no_progress, restart);
+    if (*run) return cmd_run(scene_file, sets, output, !no_progress, restart, explain);
     if (*check) return cmd_check(scene_file, sets);
     if (*reference) return cmd_reference(scene_file, sets, ref_points, output);
     if (*plugins) return cmd_plugins(plugin_name);

@@ -31,7 +31,9 @@ std::optional<std::uint64_t> available_memory() {
 }
 
 std::string format_bytes(double bytes) {
-  constexpr double kMiB = 1024.0 * 1024.0, kGiB = 1024.0 * kMiB;
+  constexpr double kKiB = 1024.0, kMiB = 1024.0 * kKiB, kGiB = 1024.0 * kMiB;
+  if (bytes < kKiB) return fmt::format("{:.0f} B", bytes);
+  if (bytes < kMiB) return fmt::format("{:.3g} KiB", bytes / kKiB);
   if (bytes < kGiB) return fmt::format("{:.3g} MiB", bytes / kMiB);
   const double gib = bytes / kGiB;
   // Whole numbers from 1000 GiB on: "1863 GiB" reads better than "1.86e+03 GiB".

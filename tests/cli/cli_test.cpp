@@ -134,3 +134,23 @@ TEST(Cli, SetOverrideOfUnknownKeyIsExitTwo) {
   EXPECT_EQ(r.code, 2) << r.out;
   EXPECT_NE(r.out.find("particles"), std::string::npos) << r.out;
 }
+
+TEST(Cli, ExplainNamesWhatIsLoadedAndWhyAndRunsNothing) {
+  const auto dir = temp_dir("explain");
+  const auto r = pelton("run " + kScenes + "shock_tube_sph.toml --explain --output " + (dir / "out").string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  for (const char* s : {"plugins loaded (3 of", "sph-ale", "because domains.sph.solver = \"sph-ale\"",
+                        "because domains.sph.kernel.type = \"wendland-c2\"", "not loaded", "coupling: none"})
+    EXPECT_NE(r.out.find(s), std::string::npos) << s << "\n" << r.out;
+  // What an SPH-only scene leaves out.
+  const auto skipped = r.out.substr(r.out.find("not loaded"));
+  for (const char* s : {"fv", "mls", "shepard", "hll"}) EXPECT_NE(skipped.find(s), std::string::npos) << s;
+  EXPECT_FALSE(fs::exists(dir / "out")) << "--explain must not run or write anything";
+
+  const auto c = pelton("run " + kScenes + "shock_tube_coupled.toml --explain");
+  ASSERT_EQ(c.code, 0) << c.out;
+  for (const char* s : {"because coupling.interpolator.type = \"mls\"", "interpolation weights particles -> fv ghosts",
+                        "cut particles"})
+    EXPECT_NE(c.out.find(s), std::string::npos) << s << "\n" << c.out;
+  fs::remove_all(dir);
+}

@@ -48,6 +48,8 @@ class CouplingManager {
   /// run.max_steps for the FV side too: sub-cycling fails (before stepping) when the FV
   /// steps of the run would exceed it, instead of running practically for ever.
   void limit_fv_steps(std::size_t max_steps);
+  /// What the coupling holds (tags, weights, ghost values), for `pelton run --explain`.
+  [[nodiscard]] std::vector<MemoryUse> memory() const;
 
   /// What a restart needs besides the domains' own checkpoints (the particle geometry of
   /// the last re-tag, counters).

@@ -58,6 +58,13 @@ struct Samples {
   [[nodiscard]] std::size_t size() const { return rho.size(); }
 };
 
+/// One block of memory a domain holds, for `pelton run --explain`.
+struct MemoryUse {
+  std::string what;   ///< e.g. "pair list (i, j, r, normal)"
+  std::size_t bytes = 0;  ///< capacity held now
+  std::string why;    ///< the scene setting that asks for it, e.g. "limiter = minmod (MUSCL)"
+};
+
 /// A failed state check: which point, where, what.
 struct Failure {
   std::string what;  ///< e.g. "non-finite density", "negative volume", "vacuum in Riemann problem"
@@ -160,6 +167,9 @@ class Domain {
   [[nodiscard]] virtual Samples samples() const = 0;
   /// Finite values, rho > 0, volumes > 0.
   [[nodiscard]] virtual std::optional<Failure> check() const = 0;
+  /// What the domain has allocated and why (blocks it does not need are absent, or listed
+  /// with 0 bytes and the reason they are not needed). Empty: not reported.
+  [[nodiscard]] virtual std::vector<MemoryUse> memory() const { return {}; }
 
   // --- coupling ----------------------------------------------------------------------------
   [[nodiscard]] virtual ParticleCoupling* particle_coupling() { return nullptr; }

@@ -26,7 +26,7 @@ namespace pelton {
 [[nodiscard]] std::size_t bytes_per_particle(int dim, double support_in_spacings = 4.0);
 [[nodiscard]] std::size_t bytes_per_cell(int dim);
 
-/// "1.5 GiB", "1863 GiB", "512 MiB": two or three significant digits.
+/// "1.5 GiB", "1863 GiB", "512 MiB", "18.3 KiB", "96 B": two or three significant digits.
 [[nodiscard]] std::string format_bytes(double bytes);
 
 }  // namespace pelton

@@ -64,6 +64,8 @@ class Simulation {
   [[nodiscard]] const std::vector<std::pair<std::string, std::shared_ptr<Domain>>>& domains() const {
     return domains_;
   }
+  /// The coupling manager, when the scene has overlapping domains.
+  [[nodiscard]] const CouplingManager* coupling() const { return coupling_.get(); }
   /// Samples of every domain with composite norm weights, for output and error norms.
   [[nodiscard]] std::vector<std::pair<std::string, Samples>> samples() const;
   [[nodiscard]] Totals totals() const;
