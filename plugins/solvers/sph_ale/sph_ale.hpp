@@ -540,8 +540,42 @@ class SphAle final : public Domain, public ParticleCoupling {
       for (int d = 0; d < D; ++d) pairs_.dx[k * D + d] *= inv;
     }
     if (set_.renormalise) renormalisation();
+    mark_touched();
     geometry_dirty_ = false;
     geometry_overlap_ = overlap_active_;
+  }
+
+  /// Own pressure of particles whose neighbour sums the overlap changes (a neighbour is a
+  /// cell, cut or covered, or the particle is cut itself), 0 elsewhere. There the
+  /// volumes do not partition the kernel support (sum_j V_j gradW_ij != 0), and the
+  /// pressure term uses p_E - p_i so that a uniform pressure exerts no force.
+  void mark_touched() {
+    pown_.assign(n_, 0.0);
+    if (!overlap_active_) return;
+    const Real* w = state_.data() + ow();
+    const std::size_t n_solid = n_ + ghosts_.size();
+    auto changed = [&](std::size_t p) { return p >= n_solid || (p < n_ && pvol_[p] != w[p]); };
+    std::vector<char> touched(n_, 0);
+    for (std::size_t k = 0; k < pairs_.size(); ++k) {
+      const std::size_t i = pairs_.i[k], j = pairs_.j[k];
+      if (changed(i) || changed(j)) {
+        touched[i] = 1;
+        if (j < n_) touched[j] = 1;
+      }
+    }
+    // Renormalised gradients use (L_i + L_j) / 2, and L_j differs from the lattice value
+    // for every touched j: their neighbours lose the partition property too.
+    if (set_.renormalise) {
+      const std::vector<char> first = touched;
+      for (std::size_t k = 0; k < pairs_.size(); ++k) {
+        const std::size_t i = pairs_.i[k], j = pairs_.j[k];
+        if (j >= n_) continue;
+        if (first[j]) touched[i] = 1;
+        if (first[i]) touched[j] = 1;
+      }
+    }
+    for (std::size_t i = 0; i < n_; ++i)
+      if (touched[i]) pown_[i] = eos_.pressure(prho_[i]);
   }
 
   [[nodiscard]] bool moved_beyond_skin() const {
@@ -819,12 +853,12 @@ class SphAle final : public Domain, public ParticleCoupling {
       const Real ai = w[i] * pvol_[j];
       dm[i] -= ai * fm;
       dw[i] += ai * tv;
-      vec(dp + i * D) -= ai * fp;
+      vec(dp + i * D) -= ai * (fp - (2.0 * gn * pown_[i]) * n);
       if (j < n_) {
         const Real aj = w[j] * pvol_[i];
         dm[j] += aj * fm;
         dw[j] += aj * tv;
-        vec(dp + j * D) += aj * fp;
+        vec(dp + j * D) += aj * (fp - (2.0 * gn * pown_[j]) * n);
       }
     }
     const Real* m = state_.data() + om();
@@ -852,6 +886,7 @@ class SphAle final : public Domain, public ParticleCoupling {
   // (x_bar, w_bar) when an overlap is set.
   std::vector<Real> px_, pvol_, prho_, pv_, pv0_;
   std::vector<Real> grho_, gvel_, lmat_;
+  std::vector<Real> pown_;  // see mark_touched()
   std::vector<Ghost> ghosts_;
   std::size_t n_ext_ = 0;
 
