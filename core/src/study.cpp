@@ -17,9 +17,13 @@
 #include <fstream>
 #include <iostream>
 #include <limits>
+#include <functional>
 #include <map>
+#include <random>
 #include <set>
+#include <span>
 #include <sstream>
+#include <stdexcept>
 #include <type_traits>
 
 #include "params_impl.hpp"
@@ -78,6 +82,22 @@ const Schema& sweep_schema() {
   return s;
 }
 
+const Schema& bisect_schema() {
+  static const Schema s = [] {
+    Schema t;
+    // key, lo, hi and tol are required, checked by hand: the validator would require them
+    // of series without a bisection too.
+    t.string("key", "dotted scene key bisected (a real, e.g. run.cfl)");
+    t.real("lo", "a value expected to be stable: the reference run of the criterion");
+    t.real("hi", "a value expected to be unstable; > lo");
+    t.real("tol", "stop when the unstable and stable values are closer than this").positive();
+    t.real("max_error_ratio", "stable: L1(rho) <= max_error_ratio * L1(rho) of the lo run").def(1.5).at_least(1.0);
+    t.real("max_tv_ratio", "stable: total variation of rho <= max_tv_ratio * that of the lo run").def(1.1).at_least(1.0);
+    return t;
+  }();
+  return s;
+}
+
 const Schema& series_schema() {
   static const Schema s = [] {
     Schema t;
@@ -85,6 +105,15 @@ const Schema& series_schema() {
     t.string("scene", "scene file, relative to the study file").require();
     t.string("set", "array of KEY=VALUE overrides for every run of the series");  // checked by hand
     t.table("sweep", sweep_schema(), "{ key = \"dotted.key\", values = [...] }");
+    t.table("bisect", bisect_schema(), "{ key = \"run.cfl\", lo = ..., hi = ..., tol = ... }: largest stable value");
+    t.choice("expect", {"success", "failure", "any"},
+             "expected outcome of every run of the series; any: completes, or stops with a diagnostic").def(std::string("success"));
+    t.string("diagnostic", "with expect = \"failure\": text the failure message must contain").def(std::string());
+    t.real("jitter", "random displacement of the initial particles, a fraction of their spacing").def(0.0).range(0.0, 0.45);
+    t.integer("seed", "seed of the jitter").def(std::int64_t{1}).at_least(0);
+    t.real("periods", "> 0: report max|u| at the end over max|u| at the start, per period, over that many periods")
+        .def(0.0)
+        .at_least(0.0);
     return t;
   }();
   return s;
@@ -252,9 +281,43 @@ class StudyParser {
       }
     }
     if (sweep_table) sweep(key.get(), values.get(), path + ".sweep", p.sub("sweep").pos(), s);
+    const std::string expect = p.string("expect");
+    s.options.expect = expect == "failure" ? Expect::failure : expect == "any" ? Expect::any : Expect::success;
+    s.options.diagnostic = p.string("diagnostic");
+    s.options.jitter = p.real("jitter");
+    s.options.seed = p.integer("seed");
+    s.options.periods = p.real("periods");
+    if (!s.options.diagnostic.empty() && s.options.expect != Expect::failure)
+      v_.error(p.pos("diagnostic"), fmt::format("{}.diagnostic needs expect = \"failure\"", path));
+    if (t.get("bisect")) bisect(p.sub("bisect"), path + ".bisect", sweep_table != nullptr, s);
 
     if (v_.error_count() != before) return std::nullopt;
     return s;
+  }
+
+  void bisect(const Params& b, const std::string& path, bool has_sweep, StudySeries& s) {
+    const std::size_t before = v_.error_count();
+    if (has_sweep) v_.error(b.pos(), fmt::format("{}: a series has either a sweep or a bisection, not both", path));
+    if (s.options.expect == Expect::failure)
+      v_.error(b.pos(), fmt::format("{}: a bisection finds where runs start to fail; it cannot expect = \"failure\"", path));
+    for (const char* k : {"key", "lo", "hi", "tol"})
+      if (!b.has(k)) v_.error(b.pos(), fmt::format("missing required key {}.{} ({})", path, k, bisect_schema().find(k)->describe()));
+    if (v_.error_count() != before) return;
+    StudyBisection x;
+    x.key = b.string("key");
+    x.lo = b.real("lo");
+    x.hi = b.real("hi");
+    x.tol = b.real("tol");
+    x.max_error_ratio = b.real("max_error_ratio");
+    x.max_tv_ratio = b.real("max_tv_ratio");
+    x.pos = b.pos();
+    if (!check_key(x.key, b.pos("key"), path + ".key", v_)) return;
+    if (!(x.lo < x.hi)) {
+      v_.error(b.pos("hi"), fmt::format("{}: hi = {} must be greater than lo = {}", path, detail::format_real(x.hi),
+                                        detail::format_real(x.lo)));
+      return;
+    }
+    s.bisect = x;
   }
 
   void sweep(const toml::node* key, const toml::node* values, const std::string& path, const SourcePos& pos,
@@ -359,6 +422,20 @@ Study load_study(const fs::path& file) {
   return s;
 }
 
+namespace {
+
+StudyRun bisection_probe(const StudyRun& base, const StudyBisection& b, Real value) {
+  StudyRun r = base;
+  r.options.expect = Expect::probe;
+  r.bisect_value = value;
+  r.value = fmt::format("{:.6g}", value);
+  r.overrides.push_back({b.key, detail::format_real(value), b.pos});
+  r.name = folder_name(r.label + "_" + r.value);
+  return r;
+}
+
+}  // namespace
+
 std::vector<StudyRun> Study::runs() const {
   std::vector<StudyRun> out;
   std::set<std::string> names;
@@ -368,12 +445,23 @@ std::vector<StudyRun> Study::runs() const {
     names.insert(candidate);
     return candidate;
   };
-  for (const auto& s : series) {
+  for (std::size_t index = 0; index < series.size(); ++index) {
+    const StudySeries& s = series[index];
     StudyRun base;
     base.label = s.label;
     base.scene = s.scene;
     base.scene_text = s.scene_text;
     base.overrides = s.set;
+    base.series = index;
+    base.options = s.options;
+    if (s.bisect) {
+      for (const Real v : {s.bisect->lo, s.bisect->hi}) {
+        StudyRun r = bisection_probe(base, *s.bisect, v);
+        r.name = unique(r.name);
+        out.push_back(std::move(r));
+      }
+      continue;
+    }
     if (s.sweep.empty()) {
       base.name = unique(folder_name(s.label));
       out.push_back(std::move(base));
@@ -399,7 +487,7 @@ constexpr int kOk = 0, kInternal = 1, kBadInput = 2, kNumerical = 3;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 struct Row {
-  const StudyRun* run = nullptr;
+  StudyRun run;
   std::string method;
   std::size_t points = 0;
   int dim = 1;
@@ -409,14 +497,61 @@ struct Row {
   double elapsed = 0;  ///< everything the run took (building, repeats, files)
   std::size_t steps = 0;
   int repeats = 0;
-  Real mass_drift = kNaN;
+  Real mass_drift = kNaN, momentum_drift = kNaN;
+  Real end_time = kNaN;  ///< of the state the errors are measured on (the last good one on failure)
+  double tv_rho = kNaN;  ///< total variation of rho over x of the final state (1D), weighted points
+  double max_u = kNaN, max_u0 = kNaN;  ///< max |u| of the final and of the initial state
+  double min_rho = kNaN;               ///< of the final state
+  bool finite = true;    ///< every value of the final state is finite
   int exit_code = -1;  ///< -1: not run (yet)
   std::string message;
+  std::string diagnostic;  ///< the failure with its step, time, point, position and state
+  std::optional<bool> stable;  ///< bisection probes: the stability criterion
+  std::string unstable_because;
   bool pareto = false;
   [[nodiscard]] bool ok() const { return exit_code == kOk; }
+  [[nodiscard]] bool as_expected() const {
+    switch (run.options.expect) {
+      case Expect::probe: return exit_code == kOk || exit_code == kNumerical;
+      case Expect::any: return (exit_code == kOk && finite) || exit_code == kNumerical;
+      case Expect::failure:
+        return exit_code == kNumerical &&
+               (run.options.diagnostic.empty() || diagnostic.find(run.options.diagnostic) != std::string::npos);
+      case Expect::success: break;
+    }
+    return exit_code == kOk && finite;
+  }
+  [[nodiscard]] std::string outcome() const {
+    if (exit_code < 0) return "not run";
+    if (exit_code == kBadInput) return "invalid scene";
+    if (exit_code == kInternal) return "internal error";
+    switch (run.options.expect) {
+      case Expect::probe:
+        if (!stable) return exit_code == kOk ? "completed" : "stopped";
+        return *stable ? "stable" : "unstable (" + unstable_because + ")";
+      case Expect::failure:
+        if (exit_code == kOk) return "completed, but a failure was expected";
+        return as_expected() ? "stopped as expected" : "stopped, without the expected diagnostic";
+      case Expect::any:
+      case Expect::success: break;
+    }
+    if (exit_code == kNumerical) return run.options.expect == Expect::any ? "stopped with a diagnostic" : "stopped (unexpected)";
+    return finite ? "completed" : "completed with non-finite values";
+  }
+  /// Amplitude ratio per period, (max|u| / max|u|_0)^(1 / periods).
+  [[nodiscard]] double decay_per_period() const {
+    if (!(run.options.periods > 0) || !(max_u0 > 0) || exit_code != kOk) return kNaN;
+    return std::pow(max_u / max_u0, 1.0 / run.options.periods);
+  }
   [[nodiscard]] bool measured() const { return exit_code == kOk && rho.has_value(); }
-  [[nodiscard]] std::string title() const { return run->value.empty() ? run->label : run->label + " " + run->value; }
+  [[nodiscard]] std::string title() const { return run.value.empty() ? run.label : run.label + " " + run.value; }
 };
+
+Row make_row(StudyRun run) {
+  Row row;
+  row.run = std::move(run);
+  return row;
+}
 
 std::string csv_field(std::string_view s) {
   if (s.find_first_of(",\"\r\n") == std::string_view::npos) return std::string(s);
@@ -439,17 +574,28 @@ std::string overrides_text(const StudyRun& r) {
   return detail::join(parts, "; ");
 }
 
+const char* expect_name(Expect e) {
+  switch (e) {
+    case Expect::failure: return "failure";
+    case Expect::probe: return "probe";
+    case Expect::any: return "any";
+    case Expect::success: break;
+  }
+  return "success";
+}
+
 std::string study_csv(const std::vector<Row>& rows) {
   std::string out =
       "label,method,points,L1_rho,L1_u,Linf_rho,wall_time_s,steps,scene,overrides,exit_code,value,L2_rho,Linf_u,"
-      "mass_drift,repeats,wall_time_min_s,pareto,run_dir,message\n";
+      "mass_drift,repeats,wall_time_min_s,pareto,run_dir,message,outcome,expected,as_expected,diagnostic,"
+      "momentum_drift,end_time,tv_rho,max_abs_u,max_abs_u_initial,decay_per_period,finite,stable,min_rho\n";
   for (const Row& r : rows) {
     const bool ran = r.exit_code == kOk || r.exit_code == kNumerical;
     const auto norm = [&](const std::optional<ErrorNorms>& n, Real ErrorNorms::*m) {
       return n && ran ? num((*n).*m) : std::string();
     };
     const std::vector<std::string> fields = {
-        r.run->label,
+        r.run.label,
         r.method,
         r.points ? fmt::format("{}", r.points) : std::string(),
         norm(r.rho, &ErrorNorms::L1),
@@ -457,18 +603,31 @@ std::string study_csv(const std::vector<Row>& rows) {
         norm(r.rho, &ErrorNorms::Linf),
         ran ? num(r.wall, "{:.6f}") : std::string(),
         ran ? fmt::format("{}", r.steps) : std::string(),
-        r.run->scene_text,
-        overrides_text(*r.run),
+        r.run.scene_text,
+        overrides_text(r.run),
         fmt::format("{}", r.exit_code),
-        r.run->value,
+        r.run.value,
         norm(r.rho, &ErrorNorms::L2),
         norm(r.u, &ErrorNorms::Linf),
         ran ? num(r.mass_drift, "{:.3e}") : std::string(),
         fmt::format("{}", r.repeats),
         ran ? num(r.wall_min, "{:.6f}") : std::string(),
         r.pareto ? "1" : "0",
-        "runs/" + r.run->name,
+        "runs/" + r.run.name,
         r.message,
+        r.outcome(),
+        expect_name(r.run.options.expect),
+        r.as_expected() ? "1" : "0",
+        r.diagnostic,
+        ran ? num(r.momentum_drift, "{:.3e}") : std::string(),
+        ran ? num(r.end_time) : std::string(),
+        ran ? num(r.tv_rho) : std::string(),
+        ran ? num(r.max_u) : std::string(),
+        ran ? num(r.max_u0) : std::string(),
+        num(r.decay_per_period()),
+        ran ? (r.finite ? "1" : "0") : std::string(),
+        r.stable ? (*r.stable ? "1" : "0") : std::string(),
+        ran ? num(r.min_rho) : std::string(),
     };
     std::vector<std::string> quoted;
     for (const auto& f : fields) quoted.push_back(csv_field(f));
@@ -610,8 +769,8 @@ std::string report_md(const Study& study, const std::vector<Row>& rows, int repe
     const auto norm = [&](const std::optional<ErrorNorms>& n, Real ErrorNorms::*m) {
       return n && ran ? fmt::format("{:.4g}", (*n).*m) : std::string("-");
     };
-    md += fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n", r.run->label,
-                      r.run->value.empty() ? "-" : r.run->value, r.method.empty() ? "-" : r.method,
+    md += fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n", r.run.label,
+                      r.run.value.empty() ? "-" : r.run.value, r.method.empty() ? "-" : r.method,
                       r.points ? fmt::format("{}", r.points) : "-", ran ? fmt::format("{}", r.steps) : "-",
                       ran ? fmt::format("{:.4g}", r.wall) : "-", norm(r.rho, &ErrorNorms::L1), norm(r.u, &ErrorNorms::L1),
                       norm(r.rho, &ErrorNorms::Linf), r.exit_code, r.pareto ? "*" : "");
@@ -621,11 +780,11 @@ std::string report_md(const Study& study, const std::vector<Row>& rows, int repe
   md += "|---|---|---:|---|---|---:|\n";
   std::vector<std::string> labels;
   for (const Row& r : rows)
-    if (std::find(labels.begin(), labels.end(), r.run->label) == labels.end()) labels.push_back(r.run->label);
+    if (std::find(labels.begin(), labels.end(), r.run.label) == labels.end()) labels.push_back(r.run.label);
   for (const auto& label : labels) {
     std::vector<const Row*> mine;
     for (const Row& r : rows)
-      if (r.run->label == label) mine.push_back(&r);
+      if (r.run.label == label) mine.push_back(&r);
     std::vector<const Row*> good;
     for (const Row* r : mine)
       if (r->measured()) good.push_back(r);
@@ -656,7 +815,7 @@ std::string report_md(const Study& study, const std::vector<Row>& rows, int repe
     md += "\n## Failed runs\n\n";
     for (const Row& r : rows)
       if (r.exit_code != kOk)
-        md += fmt::format("- {} (exit {}): {} (`runs/{}/`)\n", r.title(), r.exit_code, r.message.empty() ? "-" : r.message, r.run->name);
+        md += fmt::format("- {} (exit {}): {} (`runs/{}/`)\n", r.title(), r.exit_code, r.message.empty() ? "-" : r.message, r.run.name);
   }
   md += "\nPer-run results: `runs/<label>_<value>/summary.json` and `final.csv`; all numbers: `study.csv`.\n";
   return md;
@@ -670,6 +829,175 @@ double cost_estimate(const Row& r) {
 
 void print(const std::vector<Diagnostic>& diags) {
   for (const auto& d : diags) std::cerr << d.str() << "\n";
+}
+
+
+/// The final-state columns of a row: total variation of rho along x (1D, points that count
+/// in the norms), max |u|, and whether every value is finite.
+void measure_state(const std::vector<std::pair<std::string, Samples>>& samples, Row& row, bool initial) {
+  std::vector<std::pair<Real, Real>> line;
+  bool one_d = true, finite = true;
+  Real max_u = 0, min_rho = std::numeric_limits<Real>::infinity();
+  for (const auto& [name, s] : samples) {
+    const auto dim = static_cast<std::size_t>(s.dim);
+    one_d = one_d && dim == 1;
+    for (std::size_t i = 0; i < s.size(); ++i) {
+      Real speed2 = 0;
+      bool ok = std::isfinite(s.rho[i]) && std::isfinite(s.p[i]);
+      for (std::size_t d = 0; d < dim; ++d) {
+        ok = ok && std::isfinite(s.x[i * dim + d]) && std::isfinite(s.v[i * dim + d]);
+        speed2 += s.v[i * dim + d] * s.v[i * dim + d];
+      }
+      finite = finite && ok;
+      if (!(s.weight[i] > 0)) continue;
+      max_u = std::max(max_u, std::sqrt(speed2));
+      min_rho = std::min(min_rho, s.rho[i]);
+      if (dim == 1) line.emplace_back(s.x[i], s.rho[i]);
+    }
+  }
+  if (initial) {
+    row.max_u0 = max_u;
+    return;
+  }
+  row.max_u = max_u;
+  row.min_rho = min_rho;
+  row.finite = finite;
+  row.tv_rho = kNaN;
+  if (one_d && !line.empty()) {
+    std::sort(line.begin(), line.end());
+    double tv = 0;
+    for (std::size_t i = 1; i < line.size(); ++i) tv += std::abs(line[i].second - line[i - 1].second);
+    row.tv_rho = tv;
+  }
+}
+
+/// Moves the initial particles of every particle domain by a uniform random fraction of
+/// their spacing (volume^(1/dim)) in each direction. The positions a solver exposes for
+/// coupling must be part of its state vector (the evolved positions of SPH-ALE), so that
+/// the move is seen by state_changed().
+std::size_t jitter_particles(const Simulation& sim, Real fraction, std::int64_t seed) {
+  std::mt19937_64 gen(static_cast<std::uint64_t>(seed));
+  std::uniform_real_distribution<Real> shift(-fraction, fraction);
+  std::size_t moved = 0;
+  for (const auto& [name, d] : sim.domains()) {
+    ParticleCoupling* pc = d->particle_coupling();
+    if (!pc || pc->count() == 0) continue;
+    const std::span<const Real> pos = pc->positions();
+    const std::span<const Real> vol = pc->volumes();
+    const std::span<Real> state = d->state();
+    const std::less<const Real*> before;
+    if (before(pos.data(), state.data()) || before(state.data() + state.size(), pos.data() + pos.size()))
+      throw std::runtime_error(fmt::format("jitter: the positions of domain '{}' are not part of its state", name));
+    const auto offset = static_cast<std::size_t>(pos.data() - state.data());
+    const std::size_t n = pc->count();
+    const std::size_t dim = pos.size() / n;
+    for (std::size_t i = 0; i < n; ++i) {
+      const Real spacing = std::pow(vol[i], 1.0 / static_cast<Real>(dim));
+      for (std::size_t k = 0; k < dim; ++k) state[offset + i * dim + k] += shift(gen) * spacing;
+    }
+    d->state_changed(0);
+    moved += n;
+  }
+  return moved;
+}
+
+/// A failure as the stability table shows it.
+std::string failure_text(const RunResult& r) {
+  const StepFailure& f = *r.failure;
+  const Failure& x = f.failure;
+  if (f.domain.empty()) return x.what;
+  return fmt::format("{} (domain '{}', step {}, t = {:.6g} s, point {} at x = {:.6g}: rho = {:.6g}, u = {:.6g})", x.what,
+                     f.domain, r.steps, r.failure_time, x.index, x.x[0], x.rho, x.v[0]);
+}
+
+/// State of a bisection: the probes of one series classified by the criterion.
+struct BisectionState {
+  Real stable = kNaN;    ///< largest stable value below the smallest unstable one
+  Real unstable = kNaN;  ///< smallest unstable value
+  std::size_t probes = 0;
+  bool stuck = false;  ///< a probe that could not be judged (invalid scene, internal error)
+  [[nodiscard]] std::optional<Real> next(const StudyBisection& b) const {
+    if (stuck || std::isnan(stable) || std::isnan(unstable) || unstable - stable <= b.tol) return std::nullopt;
+    return 0.5 * (stable + unstable);
+  }
+};
+
+/// Applies the criterion to the probes of series `s` (the first probe, at lo, is the
+/// reference) and sets their `stable` flags.
+BisectionState classify(std::vector<Row>& rows, std::size_t s, const StudyBisection& b) {
+  BisectionState st;
+  const Row* ref = nullptr;
+  std::vector<std::pair<Real, bool>> judged;
+  for (Row& r : rows) {
+    if (r.run.series != s || !r.run.bisect_value || r.exit_code < 0) continue;
+    ++st.probes;
+    if (r.exit_code != kOk && r.exit_code != kNumerical) {
+      st.stuck = true;
+      continue;
+    }
+    std::vector<std::string> why;
+    if (r.exit_code != kOk) why.push_back("stopped");
+    if (!r.finite) why.push_back("non-finite");
+    if (ref && r.exit_code == kOk) {
+      if (ref->rho && r.rho && r.rho->L1 > b.max_error_ratio * ref->rho->L1)
+        why.push_back(fmt::format("L1 x{:.3g}", r.rho->L1 / ref->rho->L1));
+      if (r.tv_rho > b.max_tv_ratio * ref->tv_rho) why.push_back(fmt::format("TV x{:.3g}", r.tv_rho / ref->tv_rho));
+    }
+    r.stable = why.empty();
+    r.unstable_because = detail::join(why, ", ");
+    if (!ref) {
+      ref = &r;
+      if (!*r.stable) st.stuck = true;  // nothing to compare with: lo itself is unstable
+    }
+    judged.emplace_back(*r.run.bisect_value, *r.stable);
+  }
+  for (auto [v, ok] : judged)
+    if (!ok && !(v >= st.unstable)) st.unstable = v;
+  for (auto [v, ok] : judged)
+    if (ok && (std::isnan(st.unstable) || v < st.unstable) && !(v <= st.stable)) st.stable = v;
+  return st;
+}
+
+std::string outcomes_md(const std::vector<Row>& rows) {
+  std::string md =
+      "\n## Outcomes\n\n| case | expected | outcome | steps | end time (s) | L1(rho) | TV(rho) | max abs u (m/s) | "
+      "amplitude per period | mass drift | momentum drift | diagnostic |\n";
+  md += "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---|\n";
+  const auto g = [](double v, const char* spec = "{:.4g}") {
+    return std::isnan(v) ? std::string("-") : fmt::format(fmt::runtime(spec), v);
+  };
+  for (const Row& r : rows) {
+    const bool ran = r.exit_code == kOk || r.exit_code == kNumerical;
+    std::string diag = r.diagnostic.empty() ? r.message : r.diagnostic;
+    for (char& c : diag)
+      if (c == '|') c = '/';
+    md += fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n", r.title(),
+                      expect_name(r.run.options.expect), r.outcome(), ran ? fmt::format("{}", r.steps) : "-",
+                      ran ? g(r.end_time) : "-", ran && r.rho ? g(r.rho->L1) : "-", ran ? g(r.tv_rho) : "-",
+                      ran ? g(r.min_rho) : "-", ran ? g(r.max_u) : "-", g(r.decay_per_period(), "{:.6f}"), ran ? g(r.mass_drift, "{:.2e}") : "-",
+                      ran ? g(r.momentum_drift, "{:.2e}") : "-", diag.empty() ? "-" : diag);
+  }
+  return md;
+}
+
+std::string bisection_md(const Study& study, std::vector<Row>& rows) {
+  std::string md;
+  for (std::size_t s = 0; s < study.series.size(); ++s) {
+    if (!study.series[s].bisect) continue;
+    const StudyBisection& b = *study.series[s].bisect;
+    if (md.empty()) {
+      md = "\n## Bisection: largest stable value\n\nA probe is stable when it completes (exit 0) with finite values "
+           "and, against the probe at lo: L1(rho) <= max_error_ratio times its L1(rho) (when the scene has an exact "
+           "solution) and TV(rho) <= max_tv_ratio times its TV(rho).\n\n"
+           "| series | key | largest stable | smallest unstable | probes | criterion |\n|---|---|---:|---:|---:|---|\n";
+    }
+    const BisectionState st = classify(rows, s, b);
+    const auto g = [](Real v, std::string_view none) { return std::isnan(v) ? std::string(none) : fmt::format("{:.4g}", v); };
+    md += fmt::format("| {} | {} | {} | {} | {} | L1 x{:g}, TV x{:g}, tol {:g} |\n", study.series[s].label, b.key,
+                      g(st.stable, "none"), g(st.unstable, fmt::format("> {:g}", b.hi)), st.probes, b.max_error_ratio,
+                      b.max_tv_ratio, b.tol);
+  }
+  return md;
 }
 
 }  // namespace
@@ -691,27 +1019,28 @@ int run_study(const fs::path& file, const StudyOptions& opt) {
   fs::create_directories(out / "runs");
   Registry reg(opt.plugin_path.empty() ? Registry::default_search_path() : opt.plugin_path);
 
-  const std::vector<StudyRun> runs = study.runs();
-  const std::size_t n = runs.size();
-  std::vector<Row> rows(n);
-  std::vector<std::optional<Scene>> scenes(n);
+  std::vector<Row> rows;
+  for (auto& r : study.runs()) rows.push_back(make_row(std::move(r)));
+  // Bisection probes are inserted while the study runs: rows and scenes grow together.
+  std::vector<std::optional<Scene>> scenes(rows.size());
 
-  // Every scene is loaded and built before anything runs, so that a bad override in the
-  // last series is reported now rather than after the rest of the sweep.
-  for (std::size_t k = 0; k < n; ++k) {
+  const auto load = [&](std::size_t k) {
     Row& row = rows[k];
-    row.run = &runs[k];
+    const std::size_t n = rows.size();
     std::vector<Override> overrides;
-    for (const auto& o : runs[k].overrides) overrides.push_back(o.to_override());
+    for (const auto& o : row.run.overrides) overrides.push_back(o.to_override());
     try {
-      scenes[k].emplace(Scene::load(runs[k].scene, overrides, reg));
+      scenes[k].emplace(Scene::load(row.run.scene, overrides, reg));
       const Simulation sim(*scenes[k], reg);
       for (const auto& [name, d] : sim.domains()) row.points += d->points();
       row.method = sim.domains().size() > 1 ? "coupled" : sim.domains().front().second->method();
       row.dim = scenes[k]->dim();
+      if (row.run.options.jitter > 0 &&
+          std::none_of(sim.domains().begin(), sim.domains().end(), [](const auto& d) { return d.second->particle_coupling(); }))
+        throw PluginError(fmt::format("jitter = {} needs a particle domain; the scene has none", row.run.options.jitter));
     } catch (const SceneError& e) {
-      const auto diags = locate(e, runs[k]);
-      log().error("run {} of {}: {}: invalid scene {}; it will not run", k + 1, n, row.title(), runs[k].scene_text);
+      const auto diags = locate(e, row.run);
+      log().error("run {} of {}: {}: invalid scene {}; it will not run", k + 1, n, row.title(), row.run.scene_text);
       print(diags);
       row.exit_code = kBadInput;
       row.message = first_message(diags);
@@ -727,26 +1056,28 @@ int run_study(const fs::path& file, const StudyOptions& opt) {
       row.message = e.what();
       scenes[k].reset();
     }
-  }
+  };
+  // Every scene is loaded and built before anything runs, so that a bad override in the
+  // last series is reported now rather than after the rest of the sweep.
+  for (std::size_t k = 0; k < rows.size(); ++k) load(k);
 
   const auto write_csv = [&] { write_file_atomic(out / "study.csv", study_csv(rows)); };
-  const auto study_start = Clock::now();
-  for (std::size_t k = 0; k < n; ++k) {
+  const auto execute = [&](std::size_t k) {
     Row& row = rows[k];
-    if (!scenes[k]) continue;
+    const std::size_t n = rows.size();
     // ETA: the cost model calibrated on the runs done, within the series when it can be.
     double series_time = 0, series_cost = 0, all_time = 0, all_cost = 0, eta = kNaN;
     for (std::size_t j = 0; j < k; ++j) {
       if (rows[j].exit_code < 0 || rows[j].repeats == 0) continue;
       const double c = cost_estimate(rows[j]) * rows[j].repeats;
       all_time += rows[j].elapsed, all_cost += c;
-      if (rows[j].run->label == row.run->label) series_time += rows[j].elapsed, series_cost += c;
+      if (rows[j].run.label == row.run.label) series_time += rows[j].elapsed, series_cost += c;
     }
     if (all_cost > 0) {
       eta = 0;
       for (std::size_t j = k; j < n; ++j) {
         if (!scenes[j]) continue;
-        const bool same = rows[j].run->label == row.run->label && series_cost > 0;
+        const bool same = rows[j].run.label == row.run.label && series_cost > 0;
         eta += cost_estimate(rows[j]) * repeat * (same ? series_time / series_cost : all_time / all_cost);
       }
     }
@@ -758,8 +1089,10 @@ int run_study(const fs::path& file, const StudyOptions& opt) {
     try {
       for (int rep = 0; rep < repeat; ++rep) {
         Simulation sim(*scenes[k], reg);
+        if (row.run.options.jitter > 0) jitter_particles(sim, row.run.options.jitter, row.run.options.seed);
+        if (rep == 0) measure_state(sim.samples(), row, true);
         RunOptions ro;
-        ro.output_dir = out / "runs" / runs[k].name;
+        ro.output_dir = out / "runs" / row.run.name;
         ro.progress = false;
         ro.write_files = rep == 0;
         const RunResult r = sim.run(ro);
@@ -771,17 +1104,21 @@ int run_study(const fs::path& file, const StudyOptions& opt) {
           row.steps = r.steps;
           row.points = r.points;
           row.mass_drift = r.mass_drift;
+          row.momentum_drift = r.momentum_drift;
+          row.end_time = r.end_time;
+          measure_state(sim.samples(), row, false);
         }
         row.exit_code = r.exit_code == 0 ? kOk : kNumerical;
         if (r.failure) {
           row.message = r.failure->domain.empty()
                             ? r.failure->failure.what
                             : fmt::format("{} in domain '{}'", r.failure->failure.what, r.failure->domain);
+          row.diagnostic = failure_text(r);
           break;
         }
       }
     } catch (const SceneError& e) {
-      const auto diags = locate(e, runs[k]);
+      const auto diags = locate(e, row.run);
       print(diags);
       row.exit_code = kBadInput;
       row.message = first_message(diags);
@@ -799,9 +1136,34 @@ int run_study(const fs::path& file, const StudyOptions& opt) {
     } else if (row.exit_code == kOk) {
       log().info("run {} of {}: {}: {:.3g} s, {} steps (the scene has no exact solution: no errors)", k + 1, n,
                  row.title(), row.wall, row.steps);
+    } else if (row.as_expected()) {
+      log().info("run {} of {}: {}: {} (exit {}): {}", k + 1, n, row.title(), row.outcome(), row.exit_code, row.message);
     } else {
       log().error("run {} of {}: {}: failed (exit {}): {}; the sweep goes on", k + 1, n, row.title(), row.exit_code,
                   row.message);
+    }
+  };
+
+  const auto study_start = Clock::now();
+  for (std::size_t k = 0; k < rows.size(); ++k) {
+    if (scenes[k]) execute(k);
+    // After the last probe of a bisection so far: the next probe, if the interval is not
+    // yet narrow enough, goes right after it.
+    const std::size_t s = rows[k].run.series;
+    const auto& bisect = study.series[s].bisect;
+    if (bisect && (k + 1 == rows.size() || rows[k + 1].run.series != s)) {
+      if (const auto next = classify(rows, s, *bisect).next(*bisect)) {
+        StudyRun base = rows[k].run;
+        base.overrides.pop_back();  // the previous probe's value
+        StudyRun probe = bisection_probe(base, *bisect, *next);
+        std::string name = probe.name;
+        for (int j = 2; std::any_of(rows.begin(), rows.end(), [&](const Row& r) { return r.run.name == name; }); ++j)
+          name = fmt::format("{}_{}", probe.name, j);
+        probe.name = name;
+        rows.insert(rows.begin() + static_cast<std::ptrdiff_t>(k + 1), make_row(std::move(probe)));
+        scenes.insert(scenes.begin() + static_cast<std::ptrdiff_t>(k + 1), std::nullopt);
+        load(k + 1);
+      }
     }
     write_csv();
   }
@@ -812,7 +1174,7 @@ int run_study(const fs::path& file, const StudyOptions& opt) {
   const auto any = [&](int c) { return std::any_of(rows.begin(), rows.end(), [c](const Row& r) { return r.exit_code == c; }); };
   if (any(kBadInput)) code = kBadInput;
   else if (any(kInternal)) code = kInternal;
-  else if (any(kNumerical)) code = kNumerical;
+  else if (std::any_of(rows.begin(), rows.end(), [](const Row& r) { return !r.as_expected(); })) code = kNumerical;
 
   bool have_png = false;
   const fs::path png = out / "work_precision.png";
@@ -832,10 +1194,13 @@ int run_study(const fs::path& file, const StudyOptions& opt) {
       if (!have_png) log().warn("{} {} failed (exit {}); no work_precision.png", opt.python.string(), script.string(), rc);
     }
   }
-  write_file_atomic(out / "report.md", report_md(study, rows, repeat, have_png, code));
-  std::size_t ok = 0;
-  for (const Row& r : rows) ok += r.ok() ? 1 : 0;
-  log().info("study: {} of {} runs ok in {}; results in {}/ (study.csv, {}report.md)", ok, n,
+  std::string md = report_md(study, rows, repeat, have_png, code);
+  md += outcomes_md(rows) + bisection_md(study, rows);
+  write_file_atomic(out / "report.md", md);
+  std::size_t ok = 0, expected = 0;
+  for (const Row& r : rows) ok += r.ok() ? 1 : 0, expected += r.as_expected() ? 1 : 0;
+  log().info("study: {} of {} runs ok, {} with the expected outcome, in {}; results in {}/ (study.csv, {}report.md)", ok,
+             rows.size(), expected,
              duration_text(std::chrono::duration<double>(Clock::now() - study_start).count()), out.string(),
              have_png ? "work_precision.png, " : "");
   return code;

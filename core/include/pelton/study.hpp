@@ -8,6 +8,7 @@
 // run_study writes study.csv, work_precision.png and report.md into its output folder and
 // every run's summary.json and final.csv into runs/<label>_<value>/.
 #include <filesystem>
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
@@ -25,6 +26,32 @@ struct StudyOverride {
   [[nodiscard]] Override to_override() const { return {key, value}; }
 };
 
+/// What a run is expected to do (docs/studies.md, "Expected outcomes").
+enum class Expect {
+  success,  ///< completes (exit 0)
+  failure,  ///< stops with a numerical failure (exit 3), optionally with a given diagnostic
+  any,      ///< completes with finite values, or stops with a numerical failure (exit 3)
+  probe,    ///< a bisection probe: stable or unstable are both outcomes, not failures
+};
+
+/// Per-series options for hard (stability) cases.
+struct StudyCaseOptions {
+  Expect expect = Expect::success;
+  std::string diagnostic;  ///< with expect = failure: text the failure message must contain
+  Real jitter = 0;         ///< random particle displacement, a fraction of the local spacing
+  std::int64_t seed = 1;   ///< of the jitter
+  Real periods = 0;        ///< > 0: report the amplitude ratio per period over that many periods
+};
+
+/// Bisection of one scene key for the largest stable value (docs/studies.md, "Bisection").
+struct StudyBisection {
+  std::string key;
+  Real lo = 0, hi = 0, tol = 0;
+  Real max_error_ratio = 1.5;  ///< stable: L1(rho) <= this times the L1(rho) of the lo run
+  Real max_tv_ratio = 1.1;     ///< stable: total variation of rho <= this times that of the lo run
+  SourcePos pos;
+};
+
 /// One run of a series: the scene with the series' overrides and one sweep point.
 struct StudyRun {
   std::string label;       ///< the series label
@@ -33,6 +60,9 @@ struct StudyRun {
   std::filesystem::path scene;        ///< resolved scene path
   std::string scene_text;             ///< the scene path as written in the study file
   std::vector<StudyOverride> overrides;  ///< series `set` first, then the sweep keys
+  std::size_t series = 0;                ///< index of the series in the study
+  StudyCaseOptions options;
+  std::optional<Real> bisect_value;      ///< a bisection probe: the value of the bisected key
 };
 
 /// One point of a sweep: a TOML value per sweep key.
@@ -50,6 +80,8 @@ struct StudySeries {
   std::vector<StudyOverride> set;
   std::vector<std::string> sweep_keys;  ///< empty: a single run
   std::vector<SweepPoint> sweep;
+  StudyCaseOptions options;
+  std::optional<StudyBisection> bisect;  ///< instead of a sweep
 };
 
 struct Study {
@@ -57,7 +89,8 @@ struct Study {
   std::string title;
   int repeat = 1;
   std::vector<StudySeries> series;
-  /// Every run of every series, in file order.
+  /// Every run of every series, in file order; a bisection contributes its first two
+  /// probes (lo and hi), the others depend on their outcomes.
   [[nodiscard]] std::vector<StudyRun> runs() const;
 };
 
@@ -77,10 +110,12 @@ struct StudyOptions {
   std::vector<std::filesystem::path> plugin_path;     ///< default: Registry::default_search_path()
 };
 
-/// Runs the study. Returns 0 if every run succeeded, 3 if a run failed numerically, 2 for
-/// a bad study file (nothing is run; diagnostics go to stderr) or a run whose scene was
-/// invalid (recorded in study.csv; the other runs still happen), 1 for an internal error
-/// of a run. Scene errors take precedence over internal errors over numerical failures.
+/// Runs the study. Returns 0 if every run had its expected outcome (by default: succeeded;
+/// bisection probes always count as expected), 3 if one did not (a run failed numerically,
+/// or a run expected to fail completed or failed otherwise), 2 for a bad study file
+/// (nothing is run; diagnostics go to stderr) or a run whose scene was invalid (recorded in
+/// study.csv; the other runs still happen), 1 for an internal error of a run. Scene errors
+/// take precedence over internal errors over unexpected outcomes.
 int run_study(const std::filesystem::path& file, const StudyOptions& options);
 
 }  // namespace pelton
