@@ -91,7 +91,7 @@ const Schema& bisect_schema() {
     t.real("lo", "a value expected to be stable: the reference run of the criterion");
     t.real("hi", "a value expected to be unstable; > lo");
     t.real("tol", "stop when the unstable and stable values are closer than this").positive();
-    t.real("max_error_ratio", "stable: L1(rho) <= max_error_ratio * L1(rho) of the lo run").def(1.5).at_least(1.0);
+    t.real("max_error_ratio", "stable: L1(rho) <= max_error_ratio * L1(rho) of the lo run").def(2.0).at_least(1.0);
     t.real("max_tv_ratio", "stable: total variation of rho <= max_tv_ratio * that of the lo run").def(1.1).at_least(1.0);
     return t;
   }();

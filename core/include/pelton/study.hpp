@@ -47,7 +47,7 @@ struct StudyCaseOptions {
 struct StudyBisection {
   std::string key;
   Real lo = 0, hi = 0, tol = 0;
-  Real max_error_ratio = 1.5;  ///< stable: L1(rho) <= this times the L1(rho) of the lo run
+  Real max_error_ratio = 2.0;  ///< stable: L1(rho) <= this times the L1(rho) of the lo run
   Real max_tv_ratio = 1.1;     ///< stable: total variation of rho <= this times that of the lo run
   SourcePos pos;
 };

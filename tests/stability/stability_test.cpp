@@ -1,0 +1,221 @@
+// Hard scenes of share/scenes/stability/ through the `pelton` binary: a cavitating run stops
+// with exit 3 and a diagnostic naming step, time, domain, point, position and state, while
+// everything written before the failure survives with finite values; a strong shock
+// completes with its mass conserved and its momentum changed by the boundary impulse only.
+// The DISABLED_ tests are solver problems found by the stability study (docs/stability.md).
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+const fs::path kStability = fs::path(PELTON_SOURCE_DIR) / "share" / "scenes" / "stability";
+
+struct RunOutput {
+  int exit_code = -1;
+  std::string log;  ///< stderr and stdout
+  fs::path dir;
+};
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+/// `pelton run SCENE --output DIR --set ...`, its output captured in DIR/../NAME.log.
+RunOutput pelton_run(const std::string& name, const fs::path& scene, const std::vector<std::string>& sets) {
+  RunOutput r;
+  const fs::path base = fs::temp_directory_path() / ("pelton_stability_" + std::to_string(::getpid()));
+  fs::create_directories(base);
+  r.dir = base / name;
+  fs::remove_all(r.dir);
+  const fs::path log = base / (name + ".log");
+  std::string cmd = "PELTON_PLUGIN_PATH= '" + std::string(PELTON_BINARY) + "' run '" + scene.string() + "' --output '" +
+                    r.dir.string() + "'";
+  for (const auto& s : sets) cmd += " --set '" + s + "'";
+  cmd += " > '" + log.string() + "' 2>&1";
+  const int status = std::system(cmd.c_str());
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.log = slurp(log);
+  return r;
+}
+
+nlohmann::json summary(const RunOutput& r) { return nlohmann::json::parse(slurp(r.dir / "summary.json")); }
+
+/// Rows of a samples CSV (x, rho, u, p, domain, weight); numbers are checked finite.
+struct Profile {
+  std::size_t rows = 0, non_finite = 0;
+  double min_rho = INFINITY;
+};
+
+Profile read_profile(const fs::path& p) {
+  Profile out;
+  std::ifstream in(p);
+  std::string line;
+  if (!std::getline(in, line)) return out;
+  std::vector<std::string> header;
+  {
+    std::stringstream h(line);
+    std::string f;
+    while (std::getline(h, f, ',')) header.push_back(f);
+  }
+  while (std::getline(in, line)) {
+    std::stringstream s(line);
+    std::string f;
+    for (std::size_t k = 0; std::getline(s, f, ','); ++k) {
+      if (k >= header.size() || header[k] == "domain") continue;
+      const double v = std::strtod(f.c_str(), nullptr);
+      if (!std::isfinite(v)) ++out.non_finite;
+      if (header[k] == "rho") out.min_rho = std::min(out.min_rho, v);
+    }
+    ++out.rows;
+  }
+  return out;
+}
+
+std::string profile_name(std::size_t k) {
+  std::string digits = std::to_string(k);
+  return "profile_" + std::string(digits.size() < 4 ? 4 - digits.size() : 0, '0') + digits + ".csv";
+}
+
+constexpr double kRho0 = 1000.0, kC0 = 1450.0, kGamma = 7.0;
+const double kB = kRho0 * kC0 * kC0 / kGamma;  // Tait stiffness of the stability scenes
+
+}  // namespace
+
+// Beyond the vacuum threshold (u_R - u_L = 1200 > 2 (c_L + c_R) / (gamma - 1) = 966.7 m/s)
+// the Roe solver keeps going until a density turns negative, 78 steps in: the run stops
+// there, and the snapshots written before (run.output_every) and the last good state remain.
+TEST(Cavitation, StopsWithExitThreeAndKeepsTheOutputsWrittenBeforeTheFailure) {
+  const double every = 2.0e-6;
+  const RunOutput r = pelton_run("cavitation_roe", kStability / "cavitation_fv.toml",
+                           {"domains.fv.riemann.type=roe", "run.output_every=2.0e-6"});
+  ASSERT_EQ(r.exit_code, 3) << r.log;
+  // The diagnostic on stderr names what, domain, step, time, point, position and state.
+  EXPECT_NE(r.log.find("numerical failure: non-positive density in domain 'fv' at step "), std::string::npos) << r.log;
+  for (const char* part : {", t = ", " s: point ", " at x = (", "), rho = ", ", v = ("})
+    EXPECT_NE(r.log.find(part), std::string::npos) << part << "\n" << r.log;
+
+  const auto j = summary(r);
+  EXPECT_EQ(j["status"], "failed");
+  const auto& f = j["failure"];
+  EXPECT_EQ(f["domain"], "fv");
+  EXPECT_EQ(f["what"], "non-positive density");
+  const auto step = f["step"].get<std::size_t>();
+  const double t_fail = f["time"].get<double>();
+  EXPECT_GT(step, 10u) << "the failure is expected well into the run";
+  EXPECT_GT(t_fail, 0.0);
+  EXPECT_LE(f["rho"].get<double>(), 0.0);
+  // Where the vacuum opens: within a few cells of x0 = 0.5.
+  EXPECT_NEAR(f["x"][0].get<double>(), 0.5, 0.02);
+  EXPECT_EQ(f["final_csv_is_last_good_state"], true);
+  EXPECT_DOUBLE_EQ(f["last_good_time"].get<double>(), j["end_time"].get<double>());
+  EXPECT_TRUE(fs::is_regular_file(r.dir / "failed_state.csv"));
+
+  // Every snapshot due before the last good time was written, and is finite.
+  const auto due = static_cast<std::size_t>(std::floor(j["end_time"].get<double>() / every * (1 + 1e-9)));
+  ASSERT_GE(due, 3u);
+  for (std::size_t k = 0; k < due; ++k) {
+    const std::string name = profile_name(k);
+    ASSERT_TRUE(fs::is_regular_file(r.dir / name)) << name;
+    const Profile p = read_profile(r.dir / name);
+    EXPECT_EQ(p.rows, 400u) << name;
+    EXPECT_EQ(p.non_finite, 0u) << name;
+    EXPECT_GT(p.min_rho, 0.0) << name;
+  }
+  EXPECT_FALSE(fs::exists(r.dir / profile_name(due))) << "no snapshot after the last good state";
+  // final.csv: the last good state, finite, with positive densities.
+  const Profile fin = read_profile(r.dir / "final.csv");
+  EXPECT_EQ(fin.rows, 400u);
+  EXPECT_EQ(fin.non_finite, 0u);
+  EXPECT_GT(fin.min_rho, 0.0);
+}
+
+// With the default (linearized) solver the same data are recognised at once: vacuum in the
+// first Riemann problem at the centre face, step 0; final.csv is the initial state.
+TEST(Cavitation, LinearizedSolverReportsVacuumAtTheCentreFaceAtStepZero) {
+  const RunOutput r = pelton_run("cavitation_linearized", kStability / "cavitation_fv.toml", {});
+  ASSERT_EQ(r.exit_code, 3) << r.log;
+  EXPECT_NE(r.log.find("vacuum in Riemann problem"), std::string::npos) << r.log;
+  const auto j = summary(r);
+  EXPECT_EQ(j["status"], "failed");
+  EXPECT_EQ(j["steps"], 0);
+  EXPECT_EQ(j["failure"]["step"], 0);
+  EXPECT_NEAR(j["failure"]["x"][0].get<double>(), 0.5, 1e-2);
+  EXPECT_EQ(j["reference"], "none (vacuum)");
+  const Profile fin = read_profile(r.dir / "final.csv");
+  EXPECT_EQ(fin.non_finite, 0u);
+  EXPECT_DOUBLE_EQ(fin.min_rho, 1000.0);  // rolled back to the initial state
+}
+
+// Density ratio 2 (p_L = B (2^7 - 1) = 38 GPa): completes, finite, mass conserved to
+// rounding (no flux through the transmissive ends while the fluid there is at rest), and
+// the momentum changes by exactly the boundary impulse p_L t (drift = p_L t / (M c0)).
+TEST(StrongShock, DensityRatioTwoCompletesConservingMassWithTheBoundaryImpulseAsOnlyMomentumChange) {
+  const RunOutput r = pelton_run("strong_shock_2", kStability / "strong_shock_2_fv.toml", {});
+  ASSERT_EQ(r.exit_code, 0) << r.log;
+  const auto j = summary(r);
+  EXPECT_EQ(j["status"], "ok");
+  EXPECT_EQ(j["reference"], "exact-riemann");
+  EXPECT_LT(std::abs(j["conservation"]["mass_drift"].get<double>()), 1e-12);
+  const double t = j["end_time"].get<double>();
+  const double p_left = kB * (std::pow(2.0, kGamma) - 1.0);
+  const double mass = j["conservation"]["mass_initial"].get<double>();
+  EXPECT_NEAR(mass, 0.5 * 2000.0 + 0.5 * 1000.0, 1e-9 * mass);
+  const double expected = p_left * t / (mass * kC0);
+  EXPECT_NEAR(j["conservation"]["momentum_drift"].get<double>(), expected, 1e-3 * expected);
+  // Shock-capturing accuracy on 400 cells: L1(rho) below 1 % of the density jump.
+  EXPECT_LT(j["errors"]["rho"]["L1"].get<double>(), 0.01 * 1000.0);
+  const Profile fin = read_profile(r.dir / "final.csv");
+  EXPECT_EQ(fin.non_finite, 0u);
+  EXPECT_GE(fin.min_rho, 1000.0 * (1 - 1e-9));  // nothing below the undisturbed right state
+}
+
+// ---- Solver problems found by the stability study (not fixed here; see docs/stability.md) --
+
+// NUMERICS.md: vacuum "must be detected and reported". HLL and Rusanov keep rho > 0
+// (positivity-preserving) and run through the cavitating data to the end time, exit 0,
+// with densities of a few kg/m^3 (p within 1e-17 B of -B) and no diagnostic.
+TEST(SolverProblems, DISABLED_HllAndRusanovStopWithADiagnosticOnCavitatingData) {
+  for (const char* rs : {"hll", "rusanov"}) {
+    const RunOutput r = pelton_run(std::string("cavitation_") + rs, kStability / "cavitation_fv.toml",
+                             {std::string("domains.fv.riemann.type=") + rs});
+    EXPECT_EQ(r.exit_code, 3) << rs << ": cavitation not reported\n" << r.log;
+  }
+}
+
+// SPH-ALE, Lagrangian, transmissive faces: a uniform flow at 500 m/s (Mach 0.34) must stay
+// uniform. It stops at step 35 with "vacuum in Riemann problem" at x = 0.987 (rho = 974,
+// u = 475) near the outflow face: neighbouring particles there see a velocity jump above
+// the linearized solver's vacuum limit. The SPH colliding-shocks case fails the same way at
+// the inflow face (step 65, x = 0.00125).
+TEST(SolverProblems, DISABLED_SphUniformFlowThroughTransmissiveFacesStaysUniform) {
+  const RunOutput r = pelton_run("sph_uniform_flow", kStability / "colliding_shocks_sph.toml",
+                           {"initial={ type = \"uniform\", rho = 1000.0, u = 500.0 }"});
+  ASSERT_EQ(r.exit_code, 0) << r.log;
+  const Profile fin = read_profile(r.dir / "final.csv");
+  EXPECT_NEAR(fin.min_rho, 1000.0, 1.0);
+}
+
+// The linearized (acoustic) solver reports vacuum whenever its star pressure falls below
+// -B, i.e. for u_R - u_L > 2 c0 / gamma = 414 m/s at rho0: at 43 % of the true vacuum
+// threshold (966.7 m/s). Two rarefactions at 90 % of the threshold (exact rho* = 464, no
+// vacuum) stop at step 0 with a vacuum diagnostic. Possibly by design of a linearized
+// solver; the diagnostic is nevertheless wrong for these data.
+TEST(SolverProblems, DISABLED_LinearizedSolverRunsRarefactionsAtNinetyPercentOfVacuum) {
+  const RunOutput r = pelton_run("rarefaction_90_linearized", kStability / "rarefaction_90_fv.toml", {});
+  EXPECT_EQ(r.exit_code, 0) << r.log;
+}
