@@ -966,7 +966,12 @@ std::string outcomes_md(const std::vector<Row>& rows) {
   const auto g = [](double v, const char* spec = "{:.4g}") {
     return std::isnan(v) ? std::string("-") : fmt::format(fmt::runtime(spec), v);
   };
+  std::size_t probes = 0;
   for (const Row& r : rows) {
+    if (r.run.options.expect == Expect::probe) {
+      ++probes;  // in the bisection table
+      continue;
+    }
     const bool ran = r.exit_code == kOk || r.exit_code == kNumerical;
     std::string diag = r.diagnostic.empty() ? r.message : r.diagnostic;
     for (char& c : diag)
@@ -977,6 +982,7 @@ std::string outcomes_md(const std::vector<Row>& rows) {
                       ran ? g(r.min_rho) : "-", ran ? g(r.max_u) : "-", g(r.decay_per_period(), "{:.6f}"), ran ? g(r.mass_drift, "{:.2e}") : "-",
                       ran ? g(r.momentum_drift, "{:.2e}") : "-", diag.empty() ? "-" : diag);
   }
+  if (probes > 0) md += fmt::format("\n{} bisection probes are left out here: see the bisection below and study.csv.\n", probes);
   return md;
 }
 
@@ -989,13 +995,17 @@ std::string bisection_md(const Study& study, std::vector<Row>& rows) {
       md = "\n## Bisection: largest stable value\n\nA probe is stable when it completes (exit 0) with finite values "
            "and, against the probe at lo: L1(rho) <= max_error_ratio times its L1(rho) (when the scene has an exact "
            "solution) and TV(rho) <= max_tv_ratio times its TV(rho).\n\n"
-           "| series | key | largest stable | smallest unstable | probes | criterion |\n|---|---|---:|---:|---:|---|\n";
+           "| series | key | largest stable | smallest unstable | unstable there because | probes | criterion |\n"
+           "|---|---|---:|---:|---|---:|---|\n";
     }
     const BisectionState st = classify(rows, s, b);
     const auto g = [](Real v, std::string_view none) { return std::isnan(v) ? std::string(none) : fmt::format("{:.4g}", v); };
-    md += fmt::format("| {} | {} | {} | {} | {} | L1 x{:g}, TV x{:g}, tol {:g} |\n", study.series[s].label, b.key,
-                      g(st.stable, "none"), g(st.unstable, fmt::format("> {:g}", b.hi)), st.probes, b.max_error_ratio,
-                      b.max_tv_ratio, b.tol);
+    std::string because = "-";
+    for (const Row& r : rows)
+      if (r.run.series == s && r.run.bisect_value && *r.run.bisect_value == st.unstable) because = r.unstable_because;
+    md += fmt::format("| {} | {} | {} | {} | {} | {} | L1 x{:g}, TV x{:g}, tol {:g} |\n", study.series[s].label, b.key,
+                      g(st.stable, "none"), g(st.unstable, fmt::format("> {:g}", b.hi)), because, st.probes,
+                      b.max_error_ratio, b.max_tv_ratio, b.tol);
   }
   return md;
 }

@@ -198,16 +198,19 @@ TEST(SolverProblems, DISABLED_HllAndRusanovStopWithADiagnosticOnCavitatingData) 
 }
 
 // SPH-ALE, Lagrangian, transmissive faces: a uniform flow at 500 m/s (Mach 0.34) must stay
-// uniform. It stops at step 35 with "vacuum in Riemann problem" at x = 0.987 (rho = 974,
-// u = 475) near the outflow face: neighbouring particles there see a velocity jump above
-// the linearized solver's vacuum limit. The SPH colliding-shocks case fails the same way at
-// the inflow face (step 65, x = 0.00125).
+// uniform (Eulerian particles keep it to 1e-13). With the linearized solver it stops at step
+// 35 with "vacuum in Riemann problem" at x = 0.987 (rho = 974, u = 475) near the outflow
+// face; with HLL it completes with rho down to 267 and |u| up to 1345 m/s at the end
+// particles. Lagrangian colliding shocks fail the same way at the inflow face (step 65).
 TEST(SolverProblems, DISABLED_SphUniformFlowThroughTransmissiveFacesStaysUniform) {
-  const RunOutput r = pelton_run("sph_uniform_flow", kStability / "colliding_shocks_sph.toml",
-                           {"initial={ type = \"uniform\", rho = 1000.0, u = 500.0 }"});
-  ASSERT_EQ(r.exit_code, 0) << r.log;
-  const Profile fin = read_profile(r.dir / "final.csv");
-  EXPECT_NEAR(fin.min_rho, 1000.0, 1.0);
+  for (const char* rs : {"linearized", "hll"}) {
+    const RunOutput r = pelton_run(std::string("sph_uniform_flow_") + rs, kStability / "colliding_shocks_sph.toml",
+                                   {"domains.sph.transport=lagrangian", std::string("domains.sph.riemann.type=") + rs,
+                                    "initial={ type = \"uniform\", rho = 1000.0, u = 500.0 }"});
+    EXPECT_EQ(r.exit_code, 0) << rs << "\n" << r.log;
+    const Profile fin = read_profile(r.dir / "final.csv");
+    EXPECT_NEAR(fin.min_rho, 1000.0, 1.0) << rs;
+  }
 }
 
 // The linearized (acoustic) solver reports vacuum whenever its star pressure falls below
