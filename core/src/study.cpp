@@ -960,9 +960,9 @@ BisectionState classify(std::vector<Row>& rows, std::size_t s, const StudyBisect
 
 std::string outcomes_md(const std::vector<Row>& rows) {
   std::string md =
-      "\n## Outcomes\n\n| case | expected | outcome | steps | end time (s) | L1(rho) | TV(rho) | max abs u (m/s) | "
-      "amplitude per period | mass drift | momentum drift | diagnostic |\n";
-  md += "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---|\n";
+      "\n## Outcomes\n\n| case | expected | outcome | steps | end time (s) | L1(rho) | TV(rho) | min rho | "
+      "max abs u (m/s) | amplitude per period | mass drift | momentum drift | diagnostic |\n";
+  md += "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|\n";
   const auto g = [](double v, const char* spec = "{:.4g}") {
     return std::isnan(v) ? std::string("-") : fmt::format(fmt::runtime(spec), v);
   };

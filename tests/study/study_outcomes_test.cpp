@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -69,6 +70,22 @@ TEST(StudyOutcomes, RunsThatStopAsExpectedCountAsSuccessAndTheTableNamesEachOutc
   const std::string md = read(dir / "out" / "report.md");
   EXPECT_NE(md.find("## Outcomes"), std::string::npos);
   EXPECT_NE(md.find("| cavitation | failure | stopped as expected |"), std::string::npos) << md;
+  // Every line of the outcomes table has as many cells as its header.
+  std::istringstream lines(md.substr(md.find("## Outcomes")));
+  std::string line;
+  std::ptrdiff_t cells = -1;
+  int table_lines = 0;
+  while (std::getline(lines, line)) {
+    if (line.rfind("| ", 0) != 0 && line.rfind("|-", 0) != 0) {
+      if (table_lines > 0) break;
+      continue;
+    }
+    const auto n = std::count(line.begin(), line.end(), '|');
+    if (cells < 0) cells = n;
+    EXPECT_EQ(n, cells) << line;
+    ++table_lines;
+  }
+  EXPECT_EQ(table_lines, 2 + 4);
 }
 
 TEST(StudyOutcomes, UnexpectedOutcomesGiveExitThree) {
