@@ -142,6 +142,32 @@ TEST(StudyBisection, FindsTheForwardEulerMusclLimitOnTheShockTubeToWithinTol) {
   EXPECT_NE(md.find("| euler | run.cfl |"), std::string::npos) << md;
 }
 
+// The two ends of a bisection: a stable hi ends it at once ("> hi"), and a lo that does not
+// complete leaves nothing to compare with ("none").
+TEST(StudyBisection, StopsAfterTwoProbesWhenHiIsStableOrLoFails) {
+  const fs::path dir = temp_dir("bisect_ends");
+  const std::string head = "[[series]]\nlabel = \"LABEL\"\nscene = \"" + (kScenes / "shock_tube_fv.toml").string() +
+                           "\"\nset = [\"domains.fv.cells=100\", \"run.end_time=2.0e-4\", \"run.integrator=INTEGRATOR\"]\n";
+  const auto series = [&](const std::string& label, const std::string& integrator, const std::string& range) {
+    std::string t = head;
+    t.replace(t.find("LABEL"), 5, label);
+    t.replace(t.find("INTEGRATOR"), 10, integrator);
+    return t + "bisect = { key = \"run.cfl\", " + range + ", tol = 0.01 }\n";
+  };
+  ASSERT_EQ(run(dir, series("all stable", "ssp-rk2", "lo = 0.1, hi = 0.3") +
+                         series("lo fails", "euler", "lo = 1.95, hi = 2.0")),
+            0);
+  const auto rows = read_csv(dir / "out" / "study.csv");
+  ASSERT_EQ(rows.size(), 4u);
+  EXPECT_EQ(rows[0].at("stable"), "1");
+  EXPECT_EQ(rows[1].at("stable"), "1");
+  EXPECT_EQ(rows[2].at("exit_code"), "3");  // forward Euler at CFL 1.95 blows up
+  EXPECT_EQ(rows[2].at("stable"), "0");
+  const std::string md = read(dir / "out" / "report.md");
+  EXPECT_NE(md.find("| all stable | run.cfl | 0.3 | > 0.3 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| lo fails | run.cfl | none |"), std::string::npos) << md;
+}
+
 TEST(StudyBisection, BadCaseOptionsAreReportedWithTheirPositions) {
   struct Case {
     std::string text;
