@@ -16,10 +16,16 @@ function(pelton_add_test name)
   pelton_target_warnings(${name})
   # Tests see only the in-tree plugins, whatever the developer's PELTON_PLUGIN_PATH.
   set(props ENVIRONMENT "PELTON_PLUGIN_PATH=")
-  if(ARG_LABELS)
-    list(APPEND props LABELS "${ARG_LABELS}")
-  endif()
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ${props})
+  if(ARG_LABELS)
+    # gtest_discover_tests passes PROPERTIES through unquoted, so a list of labels would
+    # lose all but the first: set them from the discovered test list instead, in a script
+    # ctest includes after the discovery's own.
+    set(script "${CMAKE_CURRENT_BINARY_DIR}/${name}_labels.cmake")
+    file(WRITE "${script}"
+         "foreach(t IN LISTS ${name}_TESTS)\n  set_tests_properties(\"\${t}\" PROPERTIES LABELS \"${ARG_LABELS}\")\nendforeach()\n")
+    set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES "${script}")
+  endif()
   add_dependencies(${name} pelton pelton_all_plugins)
 endfunction()
 
