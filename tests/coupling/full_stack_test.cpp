@@ -110,14 +110,14 @@ TEST(CoupledShockTube, StaysBoundedAndNearlyConservativeUntil2e4AfterTheWavesLea
       }
     // Mass of the composite system (particles with w_bar, plus cells): the coupling is
     // not conservative (FV takes ghost values; touched particles use p_E - p_i); measured
-    // 4.3e-5 at t = 2e-4.
+    // 4.8e-5 at t = 2e-4.
     EXPECT_LT(std::abs(c.result.mass_drift), 1e-3) << mode;
   }
 }
 
 // After the waves have left the mesh they travel on the 800 coarse particles only, so the
 // coupled run cannot beat the 800 particles alone; the interfaces must not add more than a
-// few per cent to their error. Measured L1(rho) 0.3445 vs 0.3349, L1(u) 0.548 vs 0.533 at
+// few per cent to their error. Measured L1(rho) 0.327 vs 0.335, L1(u) 0.520 vs 0.533 at
 // t = 2e-4 (it was 0.457 before the pressure difference form of the overlap).
 TEST(CoupledShockTube, ErrorAt2e4IsWithinFivePercentOfThe800ParticleRunAfterTheWavesLeaveTheMesh) {
   const Outcome sph = run_scene("shock_tube_sph.toml", {{"run.end_time", "2.0e-4"}, {"domains.sph.particles", "800"}});

@@ -548,7 +548,10 @@ class SphAle final : public Domain, public ParticleCoupling {
   /// Own pressure of particles whose neighbour sums the overlap changes (a neighbour is a
   /// cell, cut or covered, or the particle is cut itself), 0 elsewhere. There the
   /// volumes do not partition the kernel support (sum_j V_j gradW_ij != 0), and the
-  /// pressure term uses p_E - p_i so that a uniform pressure exerts no force.
+  /// pressure term uses p_E - p_i so that a uniform pressure exerts no force. This gives
+  /// up exact momentum conservation on those particles. Keeping both would need a
+  /// partition-correcting gradient that stays antisymmetric, e.g. gradW_ij + (b_i - b_j)
+  /// W_ij with b from a graph-Laplacian solve over the overlap (not done).
   void mark_touched() {
     pown_.assign(n_, 0.0);
     if (!overlap_active_) return;
@@ -574,8 +577,25 @@ class SphAle final : public Domain, public ParticleCoupling {
         if (first[i]) touched[j] = 1;
       }
     }
-    for (std::size_t i = 0; i < n_; ++i)
-      if (touched[i]) pown_[i] = eos_.pressure(prho_[i]);
+    // At a shock the difference form's loss of conservation moves the shock: there the
+    // conservative form is kept, where the pressure jumps to a neighbour by more than
+    // 0.3 % of the absolute pressure p + B (a resolved acoustic wave jumps by ~1e-4).
+    // Measured on the seed shock tube at 2e-4 s / the 1.5 GPa shock leaving the mesh:
+    // L1(rho) 0.345 / 2.13 without the switch, 0.327 / 1.74 at 0.3 %, 0.354 / 1.85 at 1 %,
+    // 0.452 / 1.72 at 0.1 % (SPH alone: 0.335 / 1.84).
+    std::vector<Real> jump(n_, 0.0);
+    const Real B = eos_.B();
+    for (std::size_t k = 0; k < pairs_.size(); ++k) {
+      const std::size_t i = pairs_.i[k], j = pairs_.j[k];
+      if (!touched[i] && (j >= n_ || !touched[j])) continue;
+      const Real dp = std::abs(eos_.pressure(prho_[j]) - eos_.pressure(prho_[i]));
+      jump[i] = std::max(jump[i], dp);
+      if (j < n_) jump[j] = std::max(jump[j], dp);
+    }
+    for (std::size_t i = 0; i < n_; ++i) {
+      const Real p = eos_.pressure(prho_[i]);
+      if (touched[i] && jump[i] <= 3e-3 * (p + B)) pown_[i] = p;
+    }
   }
 
   [[nodiscard]] bool moved_beyond_skin() const {
