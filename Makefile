@@ -20,7 +20,8 @@ build: deps
 	cmake --build $(BUILD) -j $(JOBS)
 
 # The paper's coupled shock tube (800 particles + 200 FV cells) beside the SPH-only runs
-# with 1000 and 5000 particles and the exact solution (figures 6 and 7 of the paper).
+# with 1000 and 5000 particles and the exact solution (figures 6 and 7 of the paper), then
+# its sinusoidal inlet wave through the FV cells (figure 5).
 run: build
 	$(PELTON) run share/scenes/shock_tube_coupled.toml --output $(RESULTS)/shock_tube_coupled
 	$(PELTON) run share/scenes/shock_tube_sph.toml --output $(RESULTS)/shock_tube_sph_1000
@@ -31,6 +32,14 @@ run: build
 	  "$(RESULTS)/shock_tube_coupled=coupled: 800 SPH-ALE + 200 FV" \
 	  "$(RESULTS)/shock_tube_sph_1000=SPH-ALE 1000" "$(RESULTS)/shock_tube_sph_5000=SPH-ALE 5000"
 	@echo "plot: $(RESULTS)/shock_tube_coupled.png"
+	$(PELTON) run share/scenes/sinusoidal_inlet.toml --output $(RESULTS)/sinusoidal_inlet
+	$(PELTON) run share/scenes/sinusoidal_inlet_sph.toml --output $(RESULTS)/sinusoidal_inlet_sph
+	$(PELTON) reference share/scenes/sinusoidal_inlet.toml --output $(RESULTS)/sinusoidal_exact.csv
+	$(PYTHON) share/plot/plot_profiles.py --exact $(RESULTS)/sinusoidal_exact.csv \
+	  --title "Sinusoidal inlet, t = 0.62 ms: the wave crosses the FV cells on [0.45, 0.55]" \
+	  --output $(RESULTS)/sinusoidal_inlet.png \
+	  "$(RESULTS)/sinusoidal_inlet=coupled: 50 SPH-ALE + 50 FV" "$(RESULTS)/sinusoidal_inlet_sph=SPH-ALE 50"
+	@echo "plot: $(RESULTS)/sinusoidal_inlet.png"
 
 # Quick suite (Release build only).
 check: build
