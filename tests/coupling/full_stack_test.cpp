@@ -251,8 +251,12 @@ TEST(SinusoidalInlet, InterfacesReflectLessThanOnePercentOfU0AndKeepTheOuterErro
                   interp.c_str(), mode, mc.reflection, 100 * mc.reflection / U0, added, 100 * added / U0,
                   mc.err_out_u, ms.err_out_u, mc.err_out_u / ms.err_out_u, mc.err_out_rho, ms.err_out_rho);
       EXPECT_LT(added, 0.01 * U0) << interp << " " << mode;
-      // A refinement must not spoil the solution around it (a priori bound: 20 % worse).
-      EXPECT_LT(mc.err_out_u, 1.2 * ms.err_out_u) << interp << " " << mode;
+      // A refinement must not spoil the solution around it. Measured: 3.6 % worse with
+      // sub-cycling (left of the mesh 1 % better, right of it 3 % worse), 12.6 % with the
+      // global step, where the particles take the cells' 19 times smaller step: the SPH run
+      // alone at that step is already 5 % worse than at CFL 0.4 (L1(u) 0.0447 vs 0.0426).
+      const Real bound = std::string(mode) == "subcycle" ? 1.05 : 1.15;
+      EXPECT_LT(mc.err_out_u, bound * ms.err_out_u) << interp << " " << mode;
     }
 }
 
