@@ -39,7 +39,8 @@ struct Flux {
 };
 
 /// Linearised acoustic solver, averaged variant: Z_bar = rho_bar c_bar,
-/// u_E = u_bar - (p_R - p_L)/(2 Z_bar), p_E = p_bar - Z_bar (u_R - u_L)/2, rho_E = rho(p_E);
+/// u_E = u_bar - (p_R - p_L)/(2 Z_bar), p_E = p_bar - Z_bar (u_R - u_L)/2, rho_E = rho(p_E)
+/// (Newton from the tangent at L, as the plugin does);
 /// the state on the ray xi = s is L for s < u_L - c_L, R for s > u_R + c_R, else E.
 inline Flux linearized_flux(const Tait& eos, Real rho_l, Real u_l, Real rho_r, Real u_r, Real s) {
   const Real p_l = eos.pressure(rho_l), p_r = eos.pressure(rho_r);
@@ -57,7 +58,7 @@ inline Flux linearized_flux(const Tait& eos, Real rho_l, Real u_l, Real rho_r, R
     return {m, m * u_r + p_r, true};
   }
   if (!(p_e > -eos.B())) return {0.0, -eos.B(), false};
-  const Real rho_e = eos.density(p_e);
+  const Real rho_e = eos.density_near(p_e, rho_l + (p_e - p_l) / (c_l * c_l));
   const Real m = rho_e * (u_e - s);
   return {m, m * u_e + p_e, true};
 }

@@ -7,21 +7,86 @@
 
 namespace pelton {
 
+/// x^k by binary powering. With k known at compile time the loop unrolls into the
+/// same products that a run-time k gives, so both paths agree bit for bit.
+[[nodiscard]] inline Real int_power(Real x, unsigned k) {
+  Real r = 1.0, b = x;
+  while (true) {
+    if (k & 1U) r *= b;
+    k >>= 1U;
+    if (k == 0) return r;
+    b *= b;
+  }
+}
+
 struct Tait {
   Real rho0 = 1000.0;
   Real c0 = 1450.0;
   Real gamma = 7.0;
 
   [[nodiscard]] Real B() const { return rho0 * c0 * c0 / gamma; }
-  [[nodiscard]] Real pressure(Real rho) const { return B() * (std::pow(rho / rho0, gamma) - 1.0); }
-  [[nodiscard]] Real sound_speed(Real rho) const {
-    return c0 * std::pow(rho / rho0, 0.5 * (gamma - 1.0));
-  }
+  [[nodiscard]] Real pressure(Real rho) const { return B() * (power(rho / rho0, gamma) - 1.0); }
+  [[nodiscard]] Real sound_speed(Real rho) const { return c0 * power(rho / rho0, 0.5 * (gamma - 1.0)); }
   /// Inverse of pressure(); tension is allowed down to p = -B (rho -> 0).
   [[nodiscard]] Real density(Real p) const { return rho0 * std::pow(p / B() + 1.0, 1.0 / gamma); }
+  /// density(p) from a density known to lie near it (within a few per cent): Newton
+  /// steps on (rho/rho0)^gamma, which for a whole-number gamma take a few multiplications
+  /// each instead of a pow. Agrees with density(p) to an ulp or two; a poor guess or a
+  /// fractional gamma falls back to density(p).
+  [[nodiscard]] Real density_near(Real p, Real rho_guess) const {
+    if (!(gamma >= 2.0 && gamma <= 32.0 && gamma == std::floor(gamma))) return density(p);
+    return newton_density(*this, static_cast<unsigned>(gamma), p, rho_guess);
+  }
   /// Density at which the sound speed equals c (inverse of sound_speed()).
   [[nodiscard]] Real density_from_sound_speed(Real c) const {
     return rho0 * std::pow(c / c0, 2.0 / (gamma - 1.0));
+  }
+
+  /// x^e: products when e is a whole number up to 32 (gamma = 7 gives x^7 for the
+  /// pressure and x^3 for the sound speed), std::pow otherwise. std::pow was most of
+  /// the cost of every Riemann solve; the products differ from it by a few ulp.
+  [[nodiscard]] static Real power(Real x, Real e) {
+    if (e >= 1.0 && e <= 32.0 && e == std::floor(e)) return int_power(x, static_cast<unsigned>(e));
+    return std::pow(x, e);
+  }
+
+  /// Newton on z^g = p/B + 1 (z = rho/rho0, g = gamma a whole number >= 2) from rho_guess.
+  template <class E>
+  [[nodiscard]] static Real newton_density(const E& eos, unsigned g, Real p, Real rho_guess) {
+    const Real y = p / eos.B() + 1.0;
+    if (!(y > 0)) return eos.density(p);
+    const Real inv_g = 1.0 / static_cast<Real>(g);
+    Real z = rho_guess / eos.rho0;
+    for (int it = 0; it < 6 && z > 0; ++it) {
+      const Real zg1 = int_power(z, g - 1);
+      const Real dz = (zg1 * z - y) * inv_g / zg1;
+      z -= dz;
+      // The error after a step is about (g - 1)/2 dz^2 / z: below round-off here.
+      if (std::abs(dz) <= 1e-9 * z) return eos.rho0 * z;
+    }
+    return eos.density(p);
+  }
+};
+
+/// Tait with gamma = G fixed at compile time, for batched loops: the same formulas and
+/// products as Tait (results agree bit for bit), with B held instead of recomputed and
+/// no run-time test of gamma.
+template <unsigned G>
+struct TaitFixed {
+  static_assert(G >= 2 && G <= 32);
+  explicit TaitFixed(const Tait& t) : rho0(t.rho0), c0(t.c0), b(t.B()), tait(t) {}
+  Real rho0, c0, b;
+  Tait tait;
+
+  [[nodiscard]] Real B() const { return b; }
+  [[nodiscard]] Real pressure(Real rho) const { return b * (int_power(rho / rho0, G) - 1.0); }
+  [[nodiscard]] Real sound_speed(Real rho) const {
+    if constexpr (G % 2 == 1) return c0 * int_power(rho / rho0, (G - 1) / 2);
+    return tait.sound_speed(rho);
+  }
+  [[nodiscard]] Real density(Real p) const { return tait.density(p); }
+  [[nodiscard]] Real density_near(Real p, Real rho_guess) const {
+    return Tait::newton_density(*this, G, p, rho_guess);
   }
 };
 

@@ -62,6 +62,26 @@ class RiemannSolver {
   Tait eos_;
 };
 
+/// The batched loop over a pointwise flux callable `flux(RiemannState, RiemannState, s)`.
+/// Pass the callable by value with what it needs captured by value: the stores to the
+/// flux arrays cannot alias those copies, so the compiler keeps the EOS constants in
+/// registers instead of reloading them for every interface.
+template <class Flux>
+RiemannResult solve_pointwise(const RiemannBatch& b, const Flux flux) {
+  RiemannResult r;
+  const std::size_t n = b.n;
+  const Real *rho_l = b.rho_l, *u_l = b.u_l, *rho_r = b.rho_r, *u_r = b.u_r, *s = b.s;
+  Real* mass = b.mass_flux;
+  Real* momentum = b.momentum_flux;
+  for (std::size_t i = 0; i < n; ++i) {
+    const RiemannFlux f = flux(RiemannState{rho_l[i], u_l[i]}, RiemannState{rho_r[i], u_r[i]}, s[i]);
+    mass[i] = f.mass;
+    momentum[i] = f.momentum;
+    if (!f.ok && r.ok()) r.failed = i;
+  }
+  return r;
+}
+
 /// CRTP adaptor: write one inline pointwise function
 ///     RiemannFlux flux(RiemannState L, RiemannState R, Real s) const;
 /// and get the batched loop (which the compiler can inline and vectorise).
@@ -70,15 +90,8 @@ class PointwiseRiemann : public RiemannSolver {
  public:
   using RiemannSolver::RiemannSolver;
   RiemannResult solve(const RiemannBatch& b) const final {
-    RiemannResult r;
     const auto& self = static_cast<const Derived&>(*this);
-    for (std::size_t i = 0; i < b.n; ++i) {
-      const RiemannFlux f = self.flux({b.rho_l[i], b.u_l[i]}, {b.rho_r[i], b.u_r[i]}, b.s[i]);
-      b.mass_flux[i] = f.mass;
-      b.momentum_flux[i] = f.momentum;
-      if (!f.ok && r.ok()) r.failed = i;
-    }
-    return r;
+    return solve_pointwise(b, [&self](RiemannState l, RiemannState r, Real s) { return self.flux(l, r, s); });
   }
 };
 

@@ -13,12 +13,26 @@ enum class AcousticVariant {
 };
 
 template <AcousticVariant V>
-class Linearized final : public PointwiseRiemann<Linearized<V>> {
+class Linearized final : public RiemannSolver {
  public:
-  explicit Linearized(const Tait& eos) : PointwiseRiemann<Linearized<V>>(eos) {}
+  explicit Linearized(const Tait& eos) : RiemannSolver(eos) {}
 
-  [[nodiscard]] RiemannFlux flux(RiemannState l, RiemannState r, Real s) const {
-    const Tait& eos = this->eos_;
+  RiemannResult solve(const RiemannBatch& b) const override {
+    // Water's gamma = 7 with the powers fixed at compile time; any other gamma through
+    // Tait (same results: TaitFixed does the same products).
+    if (eos_.gamma == 7.0) {
+      const TaitFixed<7> eos(eos_);
+      return solve_pointwise(b, [eos](RiemannState l, RiemannState r, Real s) { return flux_of(eos, l, r, s); });
+    }
+    const Tait eos = eos_;
+    return solve_pointwise(b, [eos](RiemannState l, RiemannState r, Real s) { return flux_of(eos, l, r, s); });
+  }
+
+  [[nodiscard]] RiemannFlux flux(RiemannState l, RiemannState r, Real s) const { return flux_of(eos_, l, r, s); }
+
+ private:
+  template <class Eos>
+  [[nodiscard]] static RiemannFlux flux_of(const Eos& eos, RiemannState l, RiemannState r, Real s) {
     const Real p_l = eos.pressure(l.rho), p_r = eos.pressure(r.rho);
     const Real c_l = eos.sound_speed(l.rho), c_r = eos.sound_speed(r.rho);
     const Real du = r.u - l.u;
@@ -45,7 +59,9 @@ class Linearized final : public PointwiseRiemann<Linearized<V>> {
     // The acoustic star pressure has no floor: below -B (tension beyond the vacuum
     // density) no state exists. Report it with finite vacuum values.
     if (!(p_e > -eos.B())) return {0.0, -eos.B(), false};
-    const Real rho_e = eos.density(p_e);
+    // The tangent of the EOS at the left state is close to rho(p_e) (second order in
+    // p_e - p_l): a good start for the Newton iteration that replaces a pow.
+    const Real rho_e = eos.density_near(p_e, l.rho + (p_e - p_l) / (c_l * c_l));
     const Real m = rho_e * (u_e - s);
     return {m, m * u_e + p_e, true};
   }
