@@ -7,3 +7,4 @@ target_include_directories(sph_ale_tests PRIVATE "${sph_dir}" "${CMAKE_CURRENT_S
 pelton_add_test(sph_convergence_tests SOURCES sph_convergence_test.cpp LABELS sph)
 target_include_directories(sph_convergence_tests PRIVATE "${sph_dir}" "${CMAKE_CURRENT_SOURCE_DIR}")
 pelton_add_test(sph_plugin_tests SOURCES sph_plugin_test.cpp LABELS sph)
+pelton_add_test(parallel_tests SOURCES parallel_test.cpp LABELS sph fv)

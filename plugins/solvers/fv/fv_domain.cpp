@@ -6,9 +6,14 @@
 #include <stdexcept>
 #include <string>
 
+#include "pelton/parallel.hpp"
+
 namespace pelton::fv {
 
 namespace {
+
+/// Loops shorter than this stay serial: starting the threads would cost more.
+constexpr std::size_t parallel_min = 20000;
 
 /// Face tolerance of "the region face lies on the global boundary".
 constexpr Real kBoundaryTolerance = 1e-12;
@@ -178,13 +183,16 @@ FvDomain::FvDomain(const FvConfig& cfg, const Context& ctx, std::shared_ptr<cons
       half_[ju] = 0.5 * w;
     }
   }
-  dinv_.resize(ne - 1);
-  for (std::size_t j = 0; j + 1 < ne; ++j) dinv_[j] = 1.0 / (xe_[j + 1] - xe_[j]);
+  // Slopes only for MUSCL (limiter = "none" reconstructs piecewise constant).
+  if (limiter_ != Limiter::none) {
+    dinv_.resize(ne - 1);
+    for (std::size_t j = 0; j + 1 < ne; ++j) dinv_[j] = 1.0 / (xe_[j + 1] - xe_[j]);
+    dr_.assign(ne - 1, 0.0);
+    du_.assign(ne - 1, 0.0);
+  }
 
   re_.assign(ne, eos_.rho0);
   ue_.assign(ne, 0.0);
-  dr_.assign(ne - 1, 0.0);
-  du_.assign(ne - 1, 0.0);
   for (auto* v : {&rl_, &ul_, &rr_, &ur_, &s_, &fm_, &fp_}) v->assign(n_ + 1, 0.0);
 
   coupled_positions_.clear();
@@ -225,7 +233,7 @@ void FvDomain::state_changed(Real /*t*/) {
   Real* re = re_.data() + 2;
   Real* ue = ue_.data() + 2;
   const std::size_t n = n_;
-#pragma omp simd
+#pragma omp parallel for simd schedule(static) if (n > parallel_min)
   for (std::size_t l = 0; l < n; ++l) {
     re[l] = rho[l];
     ue[l] = mom[l] / rho[l];
@@ -279,7 +287,7 @@ void FvDomain::reconstruct() {
   Real* rr = rr_.data();
   Real* ur = ur_.data();
   if constexpr (L == Limiter::none) {
-#pragma omp simd
+#pragma omp parallel for simd schedule(static) if (nf > parallel_min)
     for (std::size_t f = 0; f < nf; ++f) {
       rl[f] = re[f + 1];
       ul[f] = ue[f + 1];
@@ -292,14 +300,14 @@ void FvDomain::reconstruct() {
     const Real* half = half_.data();
     Real* dr = dr_.data();
     Real* du = du_.data();
-#pragma omp simd
+#pragma omp parallel for simd schedule(static) if (nd > parallel_min)
     for (std::size_t j = 0; j < nd; ++j) {
       dr[j] = (re[j + 1] - re[j]) * dinv[j];
       du[j] = (ue[j + 1] - ue[j]) * dinv[j];
     }
     // Face f lies between extended cells a = f + 1 and b = f + 2. The slope of a is
     // recomputed by face f + 1 rather than stored: cheaper than another pass over memory.
-#pragma omp simd
+#pragma omp parallel for simd schedule(static) if (nf > parallel_min)
     for (std::size_t f = 0; f < nf; ++f) {
       const Real sra = phi<L>(dr[f], dr[f + 1]);
       const Real srb = phi<L>(dr[f + 1], dr[f + 2]);
@@ -321,7 +329,9 @@ std::optional<Failure> FvDomain::rhs(Real t, std::span<Real> dudt) {
     // positive state gives positive Riemann data; anything else is reported, not solved.
     const Real* re = re_.data() + 2;
     bool ok = true;
-    for (std::size_t l = 0; l < n; ++l) ok &= (re[l] > 0) && std::isfinite(re[l]) && std::isfinite(ue_[l + 2]);
+    const Real* ue = ue_.data() + 2;
+#pragma omp parallel for simd schedule(static) reduction(&& : ok) if (n > parallel_min)
+    for (std::size_t l = 0; l < n; ++l) ok = ok && (re[l] > 0) && std::isfinite(re[l]) && std::isfinite(ue[l]);
     if (!ok) {
       auto f = check();
       if (f) return f;
@@ -344,7 +354,7 @@ std::optional<Failure> FvDomain::rhs(Real t, std::span<Real> dudt) {
   batch.s = s_.data();
   batch.mass_flux = fm_.data();
   batch.momentum_flux = fp_.data();
-  const RiemannResult result = riemann_->solve(batch);
+  const RiemannResult result = solve_in_slices(*riemann_, batch, parallel_min);
   if (!result.ok()) {
     // Reported at the face position, as the cell above the face (the last cell for the
     // upper boundary face), with the smaller of the two reconstructed densities.
@@ -362,7 +372,7 @@ std::optional<Failure> FvDomain::rhs(Real t, std::span<Real> dudt) {
   const Real* iv = inv_volumes_.data();
   Real* dm = dudt.data();
   Real* dp = dudt.data() + n;
-#pragma omp simd
+#pragma omp parallel for simd schedule(static) if (n > parallel_min)
   for (std::size_t l = 0; l < n; ++l) {
     dm[l] = -(fm[l + 1] - fm[l]) * iv[l];
     dp[l] = -(fp[l + 1] - fp[l]) * iv[l];
@@ -384,7 +394,7 @@ Real FvDomain::stable_dt(Real cfl) const {
   const Real c0 = eos_.c0;
   if (e == std::floor(e) && e >= 1 && e <= 8) {
     const int ei = static_cast<int>(e);
-#pragma omp simd reduction(max : smax)
+#pragma omp parallel for simd schedule(static) reduction(max : smax) if (n > parallel_min)
     for (std::size_t l = 0; l < n; ++l) {
       const Real r = re[l] * inv_rho0;
       Real c = c0;

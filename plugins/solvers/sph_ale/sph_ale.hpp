@@ -34,6 +34,7 @@
 #include "pelton/domain.hpp"
 #include "pelton/kernel.hpp"
 #include "pelton/limiter.hpp"
+#include "pelton/parallel.hpp"
 #include "pelton/riemann.hpp"
 
 namespace pelton::sph {
@@ -109,6 +110,9 @@ inline std::optional<std::pair<std::string, std::string>> validate(const Setting
   }
   return std::nullopt;
 }
+
+/// Loops shorter than this stay serial: starting the threads would cost more.
+inline constexpr std::size_t parallel_min = 10000;
 
 template <int D>
 class SphAle final : public Domain, public ParticleCoupling {
@@ -224,7 +228,7 @@ class SphAle final : public Domain, public ParticleCoupling {
     b.s = s_.data();
     b.mass_flux = mf_.data();
     b.momentum_flux = pf_.data();
-    const RiemannResult res = riemann_->solve(b);
+    const RiemannResult res = solve_in_slices(*riemann_, b, parallel_min);
     if (!res.ok()) {
       const std::size_t k = np == 0 ? 0 : std::min(res.failed, np - 1);
       return failure(pairs_.i[k], "vacuum in Riemann problem");
@@ -240,6 +244,8 @@ class SphAle final : public Domain, public ParticleCoupling {
   /// particle's own motion (the Riemann problems are solved in frames moving with v0).
   [[nodiscard]] Real stable_dt(Real cfl) const override {
     Real smax = 0;
+    // max is exact, so the reduction does not depend on the thread count.
+#pragma omp parallel for schedule(static) reduction(max : smax) if (n_ > parallel_min)
     for (std::size_t i = 0; i < n_; ++i) {
       const Real c = eos_.sound_speed(prho_[i]);
       Real rel2 = 0;
@@ -431,14 +437,17 @@ class SphAle final : public Domain, public ParticleCoupling {
     const Real* w = state_.data() + ow();
     const Real* m = state_.data() + om();
     const Real* mom = state_.data() + op();
-    for (std::size_t i = 0; i < n_; ++i) prho_[i] = m[i] / w[i];
-    for (std::size_t i = 0; i < n_; ++i)
+#pragma omp parallel for schedule(static) if (n_ > parallel_min)
+    for (std::size_t i = 0; i < n_; ++i) {
+      prho_[i] = m[i] / w[i];
       for (int d = 0; d < D; ++d) pv_[i * D + d] = mom[i * D + d] / m[i];
+    }
     switch (set_.transport) {
       case Transport::eulerian:
         std::fill(pv0_.begin(), pv0_.end(), 0.0);
         break;
       case Transport::lagrangian:
+#pragma omp parallel for schedule(static) if (n_ > parallel_min)
         for (std::size_t i = 0; i < n_; ++i) {
           const Real a = transport_ramp(state_.data() + i * D);
           for (int d = 0; d < D; ++d) pv0_[i * D + d] = a * pv_[i * D + d];
@@ -501,13 +510,20 @@ class SphAle final : public Domain, public ParticleCoupling {
 
     const std::size_t npair = pairs_.size();
     grow(g_, npair);
-    kernel_->evaluate(D, h_, npair, pairs_.r.data(), nullptr, g_.data());
+    // One batched kernel call per thread, on a contiguous slice of the pairs.
+#pragma omp parallel if (npair > parallel_min)
+    {
+      const auto [k0, k1] = thread_slice(npair);
+      if (k1 > k0) kernel_->evaluate(D, h_, k1 - k0, pairs_.r.data() + k0, nullptr, g_.data() + k0);
+    }
     // Stored as g = -dW/dr >= 0 and unit normals n = (x_j - x_i)/r, so gradW_ij = g n.
+#pragma omp parallel for schedule(static) if (npair > parallel_min)
     for (std::size_t k = 0; k < npair; ++k) {
       g_[k] = -g_[k];
       const Real inv = 1.0 / pairs_.r[k];
       for (int d = 0; d < D; ++d) pairs_.dx[k * D + d] *= inv;
     }
+    index_pairs();
     if (set_.renormalise) renormalisation();
     geometry_dirty_ = false;
     geometry_overlap_ = overlap_active_;
@@ -515,6 +531,8 @@ class SphAle final : public Domain, public ParticleCoupling {
 
   [[nodiscard]] bool moved_beyond_skin() const {
     const Real limit2 = 0.25 * skin_ * skin_ * radius_ * radius_;
+    bool moved = false;
+#pragma omp parallel for schedule(static) reduction(|| : moved) if (n_ > parallel_min)
     for (std::size_t i = 0; i < n_; ++i) {
       Real r2 = 0;
       for (int d = 0; d < D; ++d) {
@@ -525,31 +543,83 @@ class SphAle final : public Domain, public ParticleCoupling {
         }
         r2 += e * e;
       }
-      if (!(r2 <= limit2)) return true;  // NaN too
+      if (!(r2 <= limit2)) moved = true;  // NaN too
     }
-    return false;
+    return moved;
   }
 
-  /// Pairs of the candidate list closer than R at the current positions (minimum image).
+  /// Per real particle, its pairs: as i the range [ifirst_[p], ifirst_[p + 1]) (the list
+  /// is sorted by i), as j the pair indices jpairs_[jfirst_[p] .. jfirst_[p + 1]) in list
+  /// order. Sums over a particle's pairs then run in the order of a serial scatter loop
+  /// over the list (pairs with p as j have i < p, so they come first), whatever the
+  /// number of threads: the results do not depend on it.
+  void index_pairs() {
+    const std::size_t npair = pairs_.size();
+    ifirst_.assign(n_ + 1, 0);
+    jfirst_.assign(n_ + 1, 0);
+    for (std::size_t k = 0; k < npair; ++k) {
+      ++ifirst_[pairs_.i[k] + 1];
+      if (pairs_.j[k] < n_) ++jfirst_[pairs_.j[k] + 1];
+    }
+    for (std::size_t p = 0; p < n_; ++p) {
+      ifirst_[p + 1] += ifirst_[p];
+      jfirst_[p + 1] += jfirst_[p];
+    }
+    jpairs_.resize(jfirst_[n_]);
+    jcursor_.assign(jfirst_.begin(), jfirst_.end() - 1);
+    for (std::size_t k = 0; k < npair; ++k)
+      if (pairs_.j[k] < n_) jpairs_[jcursor_[pairs_.j[k]]++] = static_cast<std::uint32_t>(k);
+  }
+
+  /// Pairs of the candidate list closer than R at the current positions (minimum image),
+  /// in candidate order. Each thread filters a contiguous slice of the candidates: it
+  /// counts its pairs, then writes them after those of the slices before it.
   void filter_candidates() {
-    pairs_.clear();
+    const std::size_t nc = candidates_.size();
     const Real r2max = radius_ * radius_;
     std::array<Real, D> period{};
     for (int d = 0; d < D; ++d) period[d] = bounds_.upper[d] - bounds_.lower[d];
-    for (std::size_t k = 0; k < candidates_.size(); ++k) {
+    const auto separation = [&](std::size_t k, std::array<Real, D>& e) {
       const std::size_t a = candidates_.i[k], b = candidates_.j[k];
-      std::array<Real, D> e;
       Real r2 = 0;
       for (int d = 0; d < D; ++d) {
         e[d] = px_[b * D + d] - px_[a * D + d];
         if (periodic_[d]) e[d] -= period[d] * std::round(e[d] / period[d]);
         r2 += e[d] * e[d];
       }
-      if (!(r2 < r2max && r2 > 0)) continue;
-      pairs_.i.push_back(candidates_.i[k]);
-      pairs_.j.push_back(candidates_.j[k]);
-      for (int d = 0; d < D; ++d) pairs_.dx.push_back(e[d]);
-      pairs_.r.push_back(std::sqrt(r2));
+      return r2;
+    };
+    const auto within = [r2max](Real r2) { return r2 < r2max && r2 > 0; };  // false for NaN
+    slice_start_.assign(static_cast<std::size_t>(omp_get_max_threads()) + 1, 0);
+#pragma omp parallel if (nc > parallel_min)
+    {
+      const auto [k0, k1] = thread_slice(nc);
+      const auto t = static_cast<std::size_t>(omp_get_thread_num());
+      std::array<Real, D> e;
+      std::size_t count = 0;
+      for (std::size_t k = k0; k < k1; ++k) count += within(separation(k, e)) ? 1 : 0;
+      slice_start_[t + 1] = count;
+#pragma omp barrier
+#pragma omp single
+      {
+        const auto nt = static_cast<std::size_t>(omp_get_num_threads());
+        for (std::size_t q = 0; q < nt; ++q) slice_start_[q + 1] += slice_start_[q];
+        const std::size_t np = slice_start_[nt];
+        pairs_.i.resize(np);
+        pairs_.j.resize(np);
+        pairs_.dx.resize(np * D);
+        pairs_.r.resize(np);
+      }
+      std::size_t out = slice_start_[t];
+      for (std::size_t k = k0; k < k1; ++k) {
+        const Real r2 = separation(k, e);
+        if (!within(r2)) continue;
+        pairs_.i[out] = candidates_.i[k];
+        pairs_.j[out] = candidates_.j[k];
+        for (int d = 0; d < D; ++d) pairs_.dx[out * D + d] = e[d];
+        pairs_.r[out] = std::sqrt(r2);
+        ++out;
+      }
     }
   }
 
@@ -598,15 +668,18 @@ class SphAle final : public Domain, public ParticleCoupling {
   void renormalisation() {
     const std::size_t np = n_points();
     lmat_.assign(np * D * D, 0.0);
-    for (std::size_t k = 0; k < pairs_.size(); ++k) {
-      const std::size_t i = pairs_.i[k], j = pairs_.j[k];
+    const auto nn_of = [this](std::size_t k) {
       const Eigen::Map<const V> n(&pairs_.dx[k * D]);
-      const M nn = (g_[k] * pairs_.r[k]) * (n * n.transpose());
-      mat(&lmat_[i * D * D]) += pvol_[j] * nn;
-      if (j < n_) Eigen::Map<M>(&lmat_[j * D * D]) += pvol_[i] * nn;
-    }
+      return M((g_[k] * pairs_.r[k]) * (n * n.transpose()));
+    };
+#pragma omp parallel for schedule(static) if (n_ > parallel_min)
     for (std::size_t i = 0; i < n_; ++i) {
-      Eigen::Map<M> a(&lmat_[i * D * D]);
+      M a = M::Zero();
+      for (std::size_t q = jfirst_[i]; q < jfirst_[i + 1]; ++q) {
+        const std::size_t k = jpairs_[q];
+        a += pvol_[pairs_.i[k]] * nn_of(k);
+      }
+      for (std::size_t k = ifirst_[i]; k < ifirst_[i + 1]; ++k) a += pvol_[pairs_.j[k]] * nn_of(k);
       const Real det = a.determinant();
       Real scale = 0;
       for (int d = 0; d < D; ++d) scale = std::max(scale, std::abs(a(d, d)));
@@ -617,6 +690,7 @@ class SphAle final : public Domain, public ParticleCoupling {
         const M inv = a.inverse();
         a = 0.5 * (inv + inv.transpose());  // exactly symmetric
       }
+      mat(&lmat_[i * D * D]) = a;
     }
     for (std::size_t gi = 0; gi < ghosts_.size(); ++gi) {
       const Ghost& gh = ghosts_[gi];
@@ -655,28 +729,33 @@ class SphAle final : public Domain, public ParticleCoupling {
     const std::size_t np = n_points();
     grho_.assign(np * D, 0.0);
     gvel_.assign(np * D * D, 0.0);
-    for (std::size_t k = 0; k < pairs_.size(); ++k) {
-      const std::size_t i = pairs_.i[k], j = pairs_.j[k];
-      const V gw = g_[k] * Eigen::Map<const V>(&pairs_.dx[k * D]);
-      const Real drho = prho_[j] - prho_[i];
-      const V dv = Eigen::Map<const V>(&pv_[j * D]) - Eigen::Map<const V>(&pv_[i * D]);
-      const M dg = dv * gw.transpose();  // (a, b) = dv_a gradW_b
-      vec(&grho_[i * D]) += (pvol_[j] * drho) * gw;
-      mat(&gvel_[i * D * D]) += pvol_[j] * dg;
-      if (j < n_) {
-        vec(&grho_[j * D]) += (pvol_[i] * drho) * gw;
-        mat(&gvel_[j * D * D]) += pvol_[i] * dg;
-      }
-    }
-    if (set_.renormalise) {
-      for (std::size_t i = 0; i < n_; ++i) {
-        const Eigen::Map<const M> l(&lmat_[i * D * D]);
-        Eigen::Map<V> gr(&grho_[i * D]);
+    const bool renormalise = set_.renormalise;
+#pragma omp parallel for schedule(static) if (n_ > parallel_min)
+    for (std::size_t p = 0; p < n_; ++p) {
+      V gr = V::Zero();
+      M gv = M::Zero();
+      // Pair terms: drho gradW and dv (x) gradW, dv_a gradW_b, weighted with the other
+      // point's volume; the same for i and j (both differences and gradW flip sign).
+      const auto add = [&](std::size_t k, std::size_t other) {
+        const std::size_t i = pairs_.i[k], j = pairs_.j[k];
+        const V gw = g_[k] * Eigen::Map<const V>(&pairs_.dx[k * D]);
+        const Real drho = prho_[j] - prho_[i];
+        const V dv = Eigen::Map<const V>(&pv_[j * D]) - Eigen::Map<const V>(&pv_[i * D]);
+        const M dg = dv * gw.transpose();
+        gr += (pvol_[other] * drho) * gw;
+        gv += pvol_[other] * dg;
+      };
+      for (std::size_t q = jfirst_[p]; q < jfirst_[p + 1]; ++q) add(jpairs_[q], pairs_.i[jpairs_[q]]);
+      for (std::size_t k = ifirst_[p]; k < ifirst_[p + 1]; ++k) add(k, pairs_.j[k]);
+      if (renormalise) {
+        const Eigen::Map<const M> l(&lmat_[p * D * D]);
         const V gr_new = l * gr;
-        gr = gr_new;
-        Eigen::Map<M> gv(&gvel_[i * D * D]);
         const M gv_new = gv * l.transpose();
-        gv = gv_new;
+        vec(&grho_[p * D]) = gr_new;
+        mat(&gvel_[p * D * D]) = gv_new;
+      } else {
+        vec(&grho_[p * D]) = gr;
+        mat(&gvel_[p * D * D]) = gv;
       }
     }
     for (std::size_t gi = 0; gi < ghosts_.size(); ++gi) {
@@ -719,6 +798,7 @@ class SphAle final : public Domain, public ParticleCoupling {
       grow(vl_, np * D);
       grow(vr_, np * D);
     }
+#pragma omp parallel for schedule(static) if (np > parallel_min)
     for (std::size_t k = 0; k < np; ++k) {
       const std::size_t i = pairs_.i[k], j = pairs_.j[k];
       const Eigen::Map<const V> n(&pairs_.dx[k * D]);
@@ -756,15 +836,20 @@ class SphAle final : public Domain, public ParticleCoupling {
   /// Riemann flux acts along n, so only the component n . gradW enters the fluxes.
   template <bool Renorm>
   void scatter(std::span<Real> dudt) {
-    std::fill(dudt.begin(), dudt.end(), 0.0);
     Real* dx = dudt.data();
     Real* dw = dudt.data() + ow();
     Real* dm = dudt.data() + om();
     Real* dp = dudt.data() + op();
     const Real* w = state_.data() + ow();
+    const Real* m = state_.data() + om();
     const std::size_t n_solid = n_ + ghosts_.size();
-    for (std::size_t i = 0; i < n_ * D; ++i) dx[i] = pv0_[i];
-    for (std::size_t k = 0; k < pairs_.size(); ++k) {
+    const std::size_t npair = pairs_.size();
+    // Per pair, once for both particles: mass flux 2 (n . gradW) F_m into mf_, the ALE
+    // volume term (v0_j - v0_i) . gradW into s_, the momentum flux vector into fp (pf_
+    // in 1D, vl_ otherwise; each slot is read before it is overwritten).
+    Real* fp_out = D == 1 ? pf_.data() : vl_.data();
+#pragma omp parallel for schedule(static) if (npair > parallel_min)
+    for (std::size_t k = 0; k < npair; ++k) {
       const std::size_t i = pairs_.i[k], j = pairs_.j[k];
       const Eigen::Map<const V> n(&pairs_.dx[k * D]);
       V gw = g_[k] * n;
@@ -776,7 +861,6 @@ class SphAle final : public Domain, public ParticleCoupling {
         gn = n.dot(gw);
       }
       const Real mf = mf_[k];
-      const Real fm = 2.0 * gn * mf;
       V fp = (2.0 * gn * pf_[k]) * n;
       if constexpr (D > 1) {
         // Tangential velocity upwinded with the sign of the mass flux.
@@ -784,20 +868,34 @@ class SphAle final : public Domain, public ParticleCoupling {
         const V vt = up - up.dot(n) * n;
         fp += (2.0 * gn * mf) * vt;
       }
-      const Real tv = (Eigen::Map<const V>(&pv0_[j * D]) - Eigen::Map<const V>(&pv0_[i * D])).dot(gw);
-      const Real ai = w[i] * pvol_[j];
-      dm[i] -= ai * fm;
-      dw[i] += ai * tv;
-      vec(dp + i * D) -= ai * fp;
-      if (j < n_) {
-        const Real aj = w[j] * pvol_[i];
-        dm[j] += aj * fm;
-        dw[j] += aj * tv;
-        vec(dp + j * D) += aj * fp;
-      }
+      mf_[k] = 2.0 * gn * mf;
+      s_[k] = (Eigen::Map<const V>(&pv0_[j * D]) - Eigen::Map<const V>(&pv0_[i * D])).dot(gw);
+      vec(fp_out + k * D) = fp;
     }
-    const Real* m = state_.data() + om();
-    for (std::size_t i = 0; i < n_; ++i) Eigen::Map<V>(dp + i * D) += m[i] * gravity_;
+    // Per particle, its pairs in list order (index_pairs()): the sums of a serial scatter.
+#pragma omp parallel for schedule(static) if (n_ > parallel_min)
+    for (std::size_t p = 0; p < n_; ++p) {
+      Real sm = 0, sw = 0;
+      V sp = V::Zero();
+      for (std::size_t q = jfirst_[p]; q < jfirst_[p + 1]; ++q) {
+        const std::size_t k = jpairs_[q];
+        const Real a = w[p] * pvol_[pairs_.i[k]];
+        sm += a * mf_[k];
+        sw += a * s_[k];
+        sp += a * Eigen::Map<const V>(fp_out + k * D);
+      }
+      for (std::size_t k = ifirst_[p]; k < ifirst_[p + 1]; ++k) {
+        const Real a = w[p] * pvol_[pairs_.j[k]];
+        sm -= a * mf_[k];
+        sw += a * s_[k];
+        sp -= a * Eigen::Map<const V>(fp_out + k * D);
+      }
+      for (int d = 0; d < D; ++d) dx[p * D + d] = pv0_[p * D + d];
+      dm[p] = sm;
+      dw[p] = sw;
+      sp += m[p] * gravity_;
+      vec(dp + p * D) = sp;
+    }
   }
 
   Settings set_;
@@ -830,6 +928,9 @@ class SphAle final : public Domain, public ParticleCoupling {
   std::size_t searches_ = 0;
   PairList<D> pairs_;  // within R; dx holds unit normals after build_geometry()
   std::vector<Real> g_;
+  std::vector<std::size_t> ifirst_, jfirst_, jcursor_;  // see index_pairs()
+  std::vector<std::uint32_t> jpairs_;
+  std::vector<std::size_t> slice_start_;  // filter_candidates(): output offset per thread
   std::vector<Real> rl_, ul_, rr_, ur_, s_, mf_, pf_, vl_, vr_;
 
   Overlap overlap_;
