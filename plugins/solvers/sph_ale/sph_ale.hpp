@@ -201,42 +201,16 @@ class SphAle final : public Domain, public ParticleCoupling {
     if (geometry_dirty_ || geometry_overlap_ != overlap_active_) build_geometry();
     ghost_states(t);
     if (set_.limiter != Limiter::none) gradients();
+    std::size_t failed = 0;
     switch (set_.limiter) {
-      case Limiter::none:
-        fill_batch<Limiter::none>();
-        break;
-      case Limiter::minmod:
-        fill_batch<Limiter::minmod>();
-        break;
-      case Limiter::van_leer:
-        fill_batch<Limiter::van_leer>();
-        break;
-      case Limiter::superbee:
-        fill_batch<Limiter::superbee>();
-        break;
-      case Limiter::unlimited:
-        fill_batch<Limiter::unlimited>();
-        break;
+      case Limiter::none: failed = pair_fluxes<Limiter::none>(); break;
+      case Limiter::minmod: failed = pair_fluxes<Limiter::minmod>(); break;
+      case Limiter::van_leer: failed = pair_fluxes<Limiter::van_leer>(); break;
+      case Limiter::superbee: failed = pair_fluxes<Limiter::superbee>(); break;
+      case Limiter::unlimited: failed = pair_fluxes<Limiter::unlimited>(); break;
     }
-    const std::size_t np = pairs_.size();
-    RiemannBatch b;
-    b.n = np;
-    b.rho_l = rl_.data();
-    b.u_l = ul_.data();
-    b.rho_r = rr_.data();
-    b.u_r = ur_.data();
-    b.s = s_.data();
-    b.mass_flux = mf_.data();
-    b.momentum_flux = pf_.data();
-    const RiemannResult res = solve_in_slices(*riemann_, b, parallel_min);
-    if (!res.ok()) {
-      const std::size_t k = np == 0 ? 0 : std::min(res.failed, np - 1);
-      return failure(pairs_.i[k], "vacuum in Riemann problem");
-    }
-    if (set_.renormalise)
-      scatter<true>(dudt);
-    else
-      scatter<false>(dudt);
+    if (failed < pairs_.size()) return failure(pairs_.i[failed], "vacuum in Riemann problem");
+    accumulate(dudt);
     return std::nullopt;
   }
 
@@ -788,19 +762,65 @@ class SphAle final : public Domain, public ParticleCoupling {
     return 0.0;
   }
 
-  /// Left (i) and right (j) states reconstructed to the pair midpoint, normal velocities,
-  /// and the interface velocity s = v0_ij . n, for every pair.
+  /// Riemann batch of one block of pairs (per-thread scratch, so the batch stays in cache).
+  struct Block {
+    std::vector<Real> rl, ul, rr, ur, s, mf, pf, vl, vr;
+  };
+  static constexpr std::size_t block_pairs = 1024;
+
+  /// Fluxes of every pair, block by block: reconstruction, one batched Riemann call,
+  /// and the pair terms of the right-hand side (pair_terms()). Returns the first pair
+  /// whose Riemann problem failed, or pairs_.size().
   template <Limiter L>
-  void fill_batch() {
+  std::size_t pair_fluxes() {
     const std::size_t np = pairs_.size();
-    for (auto* b : {&rl_, &ul_, &rr_, &ur_, &s_, &mf_, &pf_}) grow(*b, np);
-    if constexpr (D > 1) {
-      grow(vl_, np * D);
-      grow(vr_, np * D);
+    grow(fm_, np);
+    grow(tv_, np);
+    grow(fp_, np * D);
+    const std::size_t nblock = (np + block_pairs - 1) / block_pairs;
+    blocks_.resize(static_cast<std::size_t>(omp_get_max_threads()));
+    std::size_t failed = np;
+#pragma omp parallel if (np > parallel_min)
+    {
+      Block& blk = blocks_[static_cast<std::size_t>(omp_get_thread_num())];
+      for (auto* v : {&blk.rl, &blk.ul, &blk.rr, &blk.ur, &blk.s, &blk.mf, &blk.pf}) v->resize(block_pairs);
+      if constexpr (D > 1) {
+        blk.vl.resize(block_pairs * D);
+        blk.vr.resize(block_pairs * D);
+      }
+#pragma omp for schedule(static)
+      for (std::size_t q = 0; q < nblock; ++q) {
+        const std::size_t k0 = q * block_pairs, k1 = std::min(np, k0 + block_pairs);
+        fill_batch<L>(k0, k1, blk);
+        RiemannBatch b;
+        b.n = k1 - k0;
+        b.rho_l = blk.rl.data();
+        b.u_l = blk.ul.data();
+        b.rho_r = blk.rr.data();
+        b.u_r = blk.ur.data();
+        b.s = blk.s.data();
+        b.mass_flux = blk.mf.data();
+        b.momentum_flux = blk.pf.data();
+        const RiemannResult res = riemann_->solve(b);
+        if (!res.ok()) {
+#pragma omp critical(sph_ale_riemann_failure)
+          failed = std::min(failed, k0 + res.failed);
+        }
+        if (set_.renormalise)
+          pair_terms<true>(k0, k1, blk);
+        else
+          pair_terms<false>(k0, k1, blk);
+      }
     }
-#pragma omp parallel for schedule(static) if (np > parallel_min)
-    for (std::size_t k = 0; k < np; ++k) {
-      const std::size_t i = pairs_.i[k], j = pairs_.j[k];
+    return failed;
+  }
+
+  /// Left (i) and right (j) states reconstructed to the pair midpoint, normal velocities,
+  /// and the interface velocity s = v0_ij . n, for pairs [k0, k1).
+  template <Limiter L>
+  void fill_batch(std::size_t k0, std::size_t k1, Block& blk) const {
+    for (std::size_t k = k0; k < k1; ++k) {
+      const std::size_t i = pairs_.i[k], j = pairs_.j[k], o = k - k0;
       const Eigen::Map<const V> n(&pairs_.dx[k * D]);
       const Eigen::Map<const V> vi(&pv_[i * D]), vj(&pv_[j * D]);
       Real rho_l = prho_[i], rho_r = prho_[j];
@@ -818,14 +838,14 @@ class SphAle final : public Domain, public ParticleCoupling {
           v_r[a] -= 0.5 * lim<L>(aj[a], dva);
         }
       }
-      rl_[k] = rho_l;
-      rr_[k] = rho_r;
-      ul_[k] = v_l.dot(n);
-      ur_[k] = v_r.dot(n);
-      s_[k] = 0.5 * (Eigen::Map<const V>(&pv0_[i * D]) + Eigen::Map<const V>(&pv0_[j * D])).dot(n);
+      blk.rl[o] = rho_l;
+      blk.rr[o] = rho_r;
+      blk.ul[o] = v_l.dot(n);
+      blk.ur[o] = v_r.dot(n);
+      blk.s[o] = 0.5 * (Eigen::Map<const V>(&pv0_[i * D]) + Eigen::Map<const V>(&pv0_[j * D])).dot(n);
       if constexpr (D > 1) {
-        vec(&vl_[k * D]) = v_l;
-        vec(&vr_[k * D]) = v_r;
+        vec(&blk.vl[o * D]) = v_l;
+        vec(&blk.vr[o * D]) = v_r;
       }
     }
   }
@@ -834,23 +854,13 @@ class SphAle final : public Domain, public ParticleCoupling {
   /// (v0_j - v0_i) . gradW_ij; dx_i/dt = v0_i; gravity m_i g. With renormalisation
   /// gradW_ij -> (L_i + L_j)/2 gradW_ij (antisymmetric, so still conservative); the
   /// Riemann flux acts along n, so only the component n . gradW enters the fluxes.
+  /// Per pair, once for both particles: the mass term 2 (n . gradW) F_m (fm_), the ALE
+  /// volume term (v0_j - v0_i) . gradW (tv_) and the momentum flux vector (fp_).
   template <bool Renorm>
-  void scatter(std::span<Real> dudt) {
-    Real* dx = dudt.data();
-    Real* dw = dudt.data() + ow();
-    Real* dm = dudt.data() + om();
-    Real* dp = dudt.data() + op();
-    const Real* w = state_.data() + ow();
-    const Real* m = state_.data() + om();
+  void pair_terms(std::size_t k0, std::size_t k1, const Block& blk) {
     const std::size_t n_solid = n_ + ghosts_.size();
-    const std::size_t npair = pairs_.size();
-    // Per pair, once for both particles: mass flux 2 (n . gradW) F_m into mf_, the ALE
-    // volume term (v0_j - v0_i) . gradW into s_, the momentum flux vector into fp (pf_
-    // in 1D, vl_ otherwise; each slot is read before it is overwritten).
-    Real* fp_out = D == 1 ? pf_.data() : vl_.data();
-#pragma omp parallel for schedule(static) if (npair > parallel_min)
-    for (std::size_t k = 0; k < npair; ++k) {
-      const std::size_t i = pairs_.i[k], j = pairs_.j[k];
+    for (std::size_t k = k0; k < k1; ++k) {
+      const std::size_t i = pairs_.i[k], j = pairs_.j[k], o = k - k0;
       const Eigen::Map<const V> n(&pairs_.dx[k * D]);
       V gw = g_[k] * n;
       Real gn = g_[k];
@@ -860,19 +870,29 @@ class SphAle final : public Domain, public ParticleCoupling {
         gw = 0.5 * (lsum * gw);
         gn = n.dot(gw);
       }
-      const Real mf = mf_[k];
-      V fp = (2.0 * gn * pf_[k]) * n;
+      const Real mf = blk.mf[o];
+      V fp = (2.0 * gn * blk.pf[o]) * n;
       if constexpr (D > 1) {
         // Tangential velocity upwinded with the sign of the mass flux.
-        const V up = mf >= 0 ? V(Eigen::Map<const V>(&vl_[k * D])) : V(Eigen::Map<const V>(&vr_[k * D]));
+        const V up = mf >= 0 ? V(Eigen::Map<const V>(&blk.vl[o * D])) : V(Eigen::Map<const V>(&blk.vr[o * D]));
         const V vt = up - up.dot(n) * n;
         fp += (2.0 * gn * mf) * vt;
       }
-      mf_[k] = 2.0 * gn * mf;
-      s_[k] = (Eigen::Map<const V>(&pv0_[j * D]) - Eigen::Map<const V>(&pv0_[i * D])).dot(gw);
-      vec(fp_out + k * D) = fp;
+      fm_[k] = 2.0 * gn * mf;
+      tv_[k] = (Eigen::Map<const V>(&pv0_[j * D]) - Eigen::Map<const V>(&pv0_[i * D])).dot(gw);
+      vec(&fp_[k * D]) = fp;
     }
-    // Per particle, its pairs in list order (index_pairs()): the sums of a serial scatter.
+  }
+
+  /// Per particle, its pair terms in list order (index_pairs()): the sums of a serial
+  /// scatter loop over the pairs, for any number of threads.
+  void accumulate(std::span<Real> dudt) const {
+    Real* dx = dudt.data();
+    Real* dw = dudt.data() + ow();
+    Real* dm = dudt.data() + om();
+    Real* dp = dudt.data() + op();
+    const Real* w = state_.data() + ow();
+    const Real* m = state_.data() + om();
 #pragma omp parallel for schedule(static) if (n_ > parallel_min)
     for (std::size_t p = 0; p < n_; ++p) {
       Real sm = 0, sw = 0;
@@ -880,15 +900,15 @@ class SphAle final : public Domain, public ParticleCoupling {
       for (std::size_t q = jfirst_[p]; q < jfirst_[p + 1]; ++q) {
         const std::size_t k = jpairs_[q];
         const Real a = w[p] * pvol_[pairs_.i[k]];
-        sm += a * mf_[k];
-        sw += a * s_[k];
-        sp += a * Eigen::Map<const V>(fp_out + k * D);
+        sm += a * fm_[k];
+        sw += a * tv_[k];
+        sp += a * Eigen::Map<const V>(&fp_[k * D]);
       }
       for (std::size_t k = ifirst_[p]; k < ifirst_[p + 1]; ++k) {
         const Real a = w[p] * pvol_[pairs_.j[k]];
-        sm -= a * mf_[k];
-        sw += a * s_[k];
-        sp -= a * Eigen::Map<const V>(fp_out + k * D);
+        sm -= a * fm_[k];
+        sw += a * tv_[k];
+        sp -= a * Eigen::Map<const V>(&fp_[k * D]);
       }
       for (int d = 0; d < D; ++d) dx[p * D + d] = pv0_[p * D + d];
       dm[p] = sm;
@@ -931,7 +951,8 @@ class SphAle final : public Domain, public ParticleCoupling {
   std::vector<std::size_t> ifirst_, jfirst_, jcursor_;  // see index_pairs()
   std::vector<std::uint32_t> jpairs_;
   std::vector<std::size_t> slice_start_;  // filter_candidates(): output offset per thread
-  std::vector<Real> rl_, ul_, rr_, ur_, s_, mf_, pf_, vl_, vr_;
+  std::vector<Real> fm_, tv_, fp_;  // pair terms, see pair_terms()
+  std::vector<Block> blocks_;        // one per thread
 
   Overlap overlap_;
   bool overlap_active_ = false;
