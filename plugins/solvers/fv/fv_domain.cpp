@@ -330,8 +330,11 @@ std::optional<Failure> FvDomain::rhs(Real t, std::span<Real> dudt) {
     const Real* re = re_.data() + 2;
     bool ok = true;
     const Real* ue = ue_.data() + 2;
-#pragma omp parallel for simd schedule(static) reduction(&& : ok) if (n > parallel_min)
-    for (std::size_t l = 0; l < n; ++l) ok = ok && (re[l] > 0) && std::isfinite(re[l]) && std::isfinite(ue[l]);
+    constexpr Real big = std::numeric_limits<Real>::max();
+    // Comparisons instead of isfinite, and & instead of &&, so that the loop vectorises
+    // (NaN fails every comparison, infinities fail <= max).
+#pragma omp parallel for simd schedule(static) reduction(& : ok) if (n > parallel_min)
+    for (std::size_t l = 0; l < n; ++l) ok &= (re[l] > 0) & (re[l] <= big) & (std::abs(ue[l]) <= big);
     if (!ok) {
       auto f = check();
       if (f) return f;

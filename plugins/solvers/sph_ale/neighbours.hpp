@@ -49,7 +49,10 @@ class NeighbourSearch {
   }
 
   /// Every pair with |x_b - x_a| < radius (and > 0). x holds n * D coordinates.
-  void build(const Real* x, std::size_t n, std::size_t n_active, Real radius, PairList<D>& out) {
+  /// `geometry` false: out.dx and out.r stay empty (a Verlet candidate list, whose
+  /// distances are recomputed at every use, needs only the indices).
+  void build(const Real* x, std::size_t n, std::size_t n_active, Real radius, PairList<D>& out,
+             bool geometry = true) {
     if (!radius_fits(radius))
       throw std::invalid_argument("neighbour search: periodic axis shorter than 3 search radii");
     out.clear();
@@ -93,6 +96,7 @@ class NeighbourSearch {
             if (!(r2 < r2max && r2 > 0)) continue;  // also drops NaN
             out.i.push_back(static_cast<std::uint32_t>(a));
             out.j.push_back(static_cast<std::uint32_t>(b));
+            if (!geometry) continue;
             for (int d = 0; d < D; ++d) out.dx.push_back(dv[d]);
             out.r.push_back(std::sqrt(r2));
           }
@@ -164,6 +168,7 @@ class NeighbourSearch {
 
   void sort_runs(PairList<D>& out) {
     const std::size_t np = out.size();
+    const bool geometry = !out.r.empty();
     std::size_t begin = 0;
     while (begin < np) {
       std::size_t end = begin + 1;
@@ -180,17 +185,19 @@ class NeighbourSearch {
         std::sort(perm_.begin(), perm_.end(),
                   [&](std::size_t p, std::size_t q) { return out.j[p] < out.j[q]; });
         tmp_j_.resize(perm_.size());
-        tmp_r_.resize(perm_.size());
-        tmp_dx_.resize(perm_.size() * D);
-        for (std::size_t k = 0; k < perm_.size(); ++k) {
-          tmp_j_[k] = out.j[perm_[k]];
-          tmp_r_[k] = out.r[perm_[k]];
-          for (int d = 0; d < D; ++d) tmp_dx_[k * D + d] = out.dx[perm_[k] * D + d];
-        }
-        for (std::size_t k = 0; k < perm_.size(); ++k) {
-          out.j[begin + k] = tmp_j_[k];
-          out.r[begin + k] = tmp_r_[k];
-          for (int d = 0; d < D; ++d) out.dx[(begin + k) * D + d] = tmp_dx_[k * D + d];
+        for (std::size_t k = 0; k < perm_.size(); ++k) tmp_j_[k] = out.j[perm_[k]];
+        for (std::size_t k = 0; k < perm_.size(); ++k) out.j[begin + k] = tmp_j_[k];
+        if (geometry) {
+          tmp_r_.resize(perm_.size());
+          tmp_dx_.resize(perm_.size() * D);
+          for (std::size_t k = 0; k < perm_.size(); ++k) {
+            tmp_r_[k] = out.r[perm_[k]];
+            for (int d = 0; d < D; ++d) tmp_dx_[k * D + d] = out.dx[perm_[k] * D + d];
+          }
+          for (std::size_t k = 0; k < perm_.size(); ++k) {
+            out.r[begin + k] = tmp_r_[k];
+            for (int d = 0; d < D; ++d) out.dx[(begin + k) * D + d] = tmp_dx_[k * D + d];
+          }
         }
       }
       begin = end;

@@ -475,7 +475,7 @@ class SphAle final : public Domain, public ParticleCoupling {
       transport_of(&px_[p * D], &pv_[p * D], &pv0_[p * D]);
     }
     if (rebuild) {
-      search_.build(px_.data(), np, n_, reach, candidates_);
+      search_.build(px_.data(), np, n_, reach, candidates_, false);
       ++searches_;
       x_ref_.assign(px_.begin(), px_.begin() + static_cast<std::ptrdiff_t>(n_ * D));
       candidates_valid_ = !overlap_active_;
@@ -540,9 +540,11 @@ class SphAle final : public Domain, public ParticleCoupling {
       jfirst_[p + 1] += jfirst_[p];
     }
     jpairs_.resize(jfirst_[n_]);
-    jcursor_.assign(jfirst_.begin(), jfirst_.end() - 1);
+    // jfirst_[p] serves as p's cursor, ending at p + 1's start; then shifted back.
     for (std::size_t k = 0; k < npair; ++k)
-      if (pairs_.j[k] < n_) jpairs_[jcursor_[pairs_.j[k]]++] = static_cast<std::uint32_t>(k);
+      if (pairs_.j[k] < n_) jpairs_[jfirst_[pairs_.j[k]]++] = static_cast<std::uint32_t>(k);
+    for (std::size_t p = n_; p > 0; --p) jfirst_[p] = jfirst_[p - 1];
+    jfirst_[0] = 0;
   }
 
   /// Pairs of the candidate list closer than R at the current positions (minimum image),
@@ -948,7 +950,7 @@ class SphAle final : public Domain, public ParticleCoupling {
   std::size_t searches_ = 0;
   PairList<D> pairs_;  // within R; dx holds unit normals after build_geometry()
   std::vector<Real> g_;
-  std::vector<std::size_t> ifirst_, jfirst_, jcursor_;  // see index_pairs()
+  std::vector<std::size_t> ifirst_, jfirst_;  // see index_pairs()
   std::vector<std::uint32_t> jpairs_;
   std::vector<std::size_t> slice_start_;  // filter_candidates(): output offset per thread
   std::vector<Real> fm_, tv_, fp_;  // pair terms, see pair_terms()
