@@ -529,23 +529,42 @@ class SphAle final : public Domain, public ParticleCoupling {
   /// number of threads: the results do not depend on it.
   void index_pairs() {
     const std::size_t npair = pairs_.size();
-    ifirst_.assign(n_ + 1, 0);
+    const bool par = npair > parallel_min;
+    ifirst_.resize(n_ + 1);
     jfirst_.assign(n_ + 1, 0);
-    for (std::size_t k = 0; k < npair; ++k) {
-      ++ifirst_[pairs_.i[k] + 1];
-      if (pairs_.j[k] < n_) ++jfirst_[pairs_.j[k] + 1];
+    // ifirst_: where each particle's run of the sorted list starts (particles without
+    // pairs get the start of the next run). Each k fills a disjoint range.
+#pragma omp parallel for schedule(static) if (par)
+    for (std::size_t k = 0; k <= npair; ++k) {
+      const std::size_t lo = k == 0 ? 0 : pairs_.i[k - 1] + 1;
+      const std::size_t hi = k == npair ? n_ : pairs_.i[k];
+      for (std::size_t p = lo; p <= hi; ++p) ifirst_[p] = k;
     }
-    for (std::size_t p = 0; p < n_; ++p) {
-      ifirst_[p + 1] += ifirst_[p];
-      jfirst_[p + 1] += jfirst_[p];
-    }
-    jpairs_.resize(jfirst_[n_]);
-    // jfirst_[p] serves as p's cursor, ending at p + 1's start; then shifted back.
+    // jfirst_ by counting (integer atomics: the counts do not depend on the order), the
+    // lists filled in any order and then sorted, so that they come out in list order.
+#pragma omp parallel for schedule(static) if (par)
     for (std::size_t k = 0; k < npair; ++k)
-      if (pairs_.j[k] < n_) jpairs_[jfirst_[pairs_.j[k]]++] = static_cast<std::uint32_t>(k);
-    for (std::size_t p = n_; p > 0; --p) jfirst_[p] = jfirst_[p - 1];
-    jfirst_[0] = 0;
+      if (pairs_.j[k] < n_) {
+#pragma omp atomic
+        ++jfirst_[pairs_.j[k] + 1];
+      }
+    for (std::size_t p = 0; p < n_; ++p) jfirst_[p + 1] += jfirst_[p];
+    jpairs_.resize(jfirst_[n_]);
+    jcursor_.assign(jfirst_.begin(), jfirst_.end() - 1);
+#pragma omp parallel for schedule(static) if (par)
+    for (std::size_t k = 0; k < npair; ++k)
+      if (pairs_.j[k] < n_) {
+        std::size_t slot;
+#pragma omp atomic capture
+        slot = jcursor_[pairs_.j[k]]++;
+        jpairs_[slot] = static_cast<std::uint32_t>(k);
+      }
+#pragma omp parallel for schedule(static) if (par)
+    for (std::size_t p = 0; p < n_; ++p)
+      std::sort(jpairs_.begin() + static_cast<std::ptrdiff_t>(jfirst_[p]),
+                jpairs_.begin() + static_cast<std::ptrdiff_t>(jfirst_[p + 1]));
   }
+
 
   /// Pairs of the candidate list closer than R at the current positions (minimum image),
   /// in candidate order. Each thread filters a contiguous slice of the candidates: it
@@ -950,7 +969,7 @@ class SphAle final : public Domain, public ParticleCoupling {
   std::size_t searches_ = 0;
   PairList<D> pairs_;  // within R; dx holds unit normals after build_geometry()
   std::vector<Real> g_;
-  std::vector<std::size_t> ifirst_, jfirst_;  // see index_pairs()
+  std::vector<std::size_t> ifirst_, jfirst_, jcursor_;  // see index_pairs()
   std::vector<std::uint32_t> jpairs_;
   std::vector<std::size_t> slice_start_;  // filter_candidates(): output offset per thread
   std::vector<Real> fm_, tv_, fp_;  // pair terms, see pair_terms()
