@@ -163,7 +163,6 @@ class SphAle final : public Domain, public ParticleCoupling {
     for (int d = 0; d < D; ++d) w0 *= lat.spacing[d];
 
     state_.assign(n_ * (2 * D + 2), 0.0);
-    h_all_.assign(n_, h_);
     std::array<Index, 3> k{0, 0, 0};
     for (std::size_t p = 0; p < n_; ++p) {
       std::array<Real, 3> x{0, 0, 0}, v{0, 0, 0};
@@ -294,7 +293,11 @@ class SphAle final : public Domain, public ParticleCoupling {
   [[nodiscard]] std::size_t count() const override { return n_; }
   [[nodiscard]] std::span<const Real> positions() const override { return {state_.data(), n_ * D}; }
   [[nodiscard]] std::span<const Real> volumes() const override { return {state_.data() + ow(), n_}; }
-  [[nodiscard]] std::span<const Real> smoothing_lengths() const override { return h_all_; }
+  [[nodiscard]] std::span<const Real> smoothing_lengths() const override {
+    // Filled on first use: only couplings ask, and h is one constant.
+    if (h_all_.size() != n_) h_all_.assign(n_, h_);
+    return h_all_;
+  }
   [[nodiscard]] std::span<const Real> densities() const override { return {prho_.data(), n_}; }
   [[nodiscard]] std::span<const Real> velocities() const override { return {pv_.data(), n_ * D}; }
   [[nodiscard]] const Kernel& kernel() const override { return *kernel_; }
@@ -538,7 +541,7 @@ class SphAle final : public Domain, public ParticleCoupling {
     for (std::size_t k = 0; k <= npair; ++k) {
       const std::size_t lo = k == 0 ? 0 : pairs_.i[k - 1] + 1;
       const std::size_t hi = k == npair ? n_ : pairs_.i[k];
-      for (std::size_t p = lo; p <= hi; ++p) ifirst_[p] = k;
+      for (std::size_t p = lo; p <= hi; ++p) ifirst_[p] = static_cast<std::uint32_t>(k);
     }
     // jfirst_ by counting (integer atomics: the counts do not depend on the order), the
     // lists filled in any order and then sorted, so that they come out in list order.
@@ -550,15 +553,17 @@ class SphAle final : public Domain, public ParticleCoupling {
       }
     for (std::size_t p = 0; p < n_; ++p) jfirst_[p + 1] += jfirst_[p];
     jpairs_.resize(jfirst_[n_]);
-    jcursor_.assign(jfirst_.begin(), jfirst_.end() - 1);
+    // jfirst_[p] serves as p's cursor, ending at p + 1's start; then shifted back.
 #pragma omp parallel for schedule(static) if (par)
     for (std::size_t k = 0; k < npair; ++k)
       if (pairs_.j[k] < n_) {
-        std::size_t slot;
+        std::uint32_t slot;
 #pragma omp atomic capture
-        slot = jcursor_[pairs_.j[k]]++;
+        slot = jfirst_[pairs_.j[k]]++;
         jpairs_[slot] = static_cast<std::uint32_t>(k);
       }
+    for (std::size_t p = n_; p > 0; --p) jfirst_[p] = jfirst_[p - 1];
+    jfirst_[0] = 0;
 #pragma omp parallel for schedule(static) if (par)
     for (std::size_t p = 0; p < n_; ++p)
       std::sort(jpairs_.begin() + static_cast<std::ptrdiff_t>(jfirst_[p]),
@@ -586,6 +591,7 @@ class SphAle final : public Domain, public ParticleCoupling {
     };
     const auto within = [r2max](Real r2) { return r2 < r2max && r2 > 0; };  // false for NaN
     slice_start_.assign(static_cast<std::size_t>(omp_get_max_threads()) + 1, 0);
+    bool too_many = false;
 #pragma omp parallel if (nc > parallel_min)
     {
       const auto [k0, k1] = thread_slice(nc);
@@ -599,14 +605,17 @@ class SphAle final : public Domain, public ParticleCoupling {
       {
         const auto nt = static_cast<std::size_t>(omp_get_num_threads());
         for (std::size_t q = 0; q < nt; ++q) slice_start_[q + 1] += slice_start_[q];
-        const std::size_t np = slice_start_[nt];
+        // The pair index (index_pairs()) numbers pairs in 32 bits. No throw inside the
+        // parallel region: an exception may not leave it.
+        too_many = slice_start_[nt] > std::numeric_limits<std::uint32_t>::max();
+        const std::size_t np = too_many ? 0 : slice_start_[nt];
         pairs_.i.resize(np);
         pairs_.j.resize(np);
         pairs_.dx.resize(np * D);
         pairs_.r.resize(np);
       }
       std::size_t out = slice_start_[t];
-      for (std::size_t k = k0; k < k1; ++k) {
+      for (std::size_t k = k0; k < k1 && !too_many; ++k) {
         const Real r2 = separation(k, e);
         if (!within(r2)) continue;
         pairs_.i[out] = candidates_.i[k];
@@ -616,6 +625,7 @@ class SphAle final : public Domain, public ParticleCoupling {
         ++out;
       }
     }
+    if (too_many) throw std::length_error("sph-ale: more than 2^32 particle pairs");
   }
 
   /// Ghosts mirrored across each non-periodic face from every point (real or an earlier
@@ -954,7 +964,7 @@ class SphAle final : public Domain, public ParticleCoupling {
   std::size_t n_ = 0;
   Real h_ = 0, radius_ = 0, skin_ = 0;
   std::vector<Real> state_;
-  std::vector<Real> h_all_;
+  mutable std::vector<Real> h_all_;
 
   // Points: real [0, n), ghosts, external. Position and volume are the effective ones
   // (x_bar, w_bar) when an overlap is set.
@@ -969,7 +979,7 @@ class SphAle final : public Domain, public ParticleCoupling {
   std::size_t searches_ = 0;
   PairList<D> pairs_;  // within R; dx holds unit normals after build_geometry()
   std::vector<Real> g_;
-  std::vector<std::size_t> ifirst_, jfirst_, jcursor_;  // see index_pairs()
+  std::vector<std::uint32_t> ifirst_, jfirst_;  // see index_pairs()
   std::vector<std::uint32_t> jpairs_;
   std::vector<std::size_t> slice_start_;  // filter_candidates(): output offset per thread
   std::vector<Real> fm_, tv_, fp_;  // pair terms, see pair_terms()
