@@ -543,28 +543,39 @@ class SphAle final : public Domain, public ParticleCoupling {
       const std::size_t hi = k == npair ? n_ : pairs_.i[k];
       for (std::size_t p = lo; p <= hi; ++p) ifirst_[p] = static_cast<std::uint32_t>(k);
     }
-    // jfirst_ by counting (integer atomics: the counts do not depend on the order), the
-    // lists filled in any order and then sorted, so that they come out in list order.
-#pragma omp parallel for schedule(static) if (par)
+    // jfirst_ by counting, jpairs_ in pair order. On several threads: integer atomics (the
+    // counts do not depend on the order), then each list sorted into pair order: the same
+    // index as the serial pass, which avoids the atomics' cost on one thread.
+    const bool threads = par && omp_get_max_threads() > 1;
+#pragma omp parallel for schedule(static) if (threads)
     for (std::size_t k = 0; k < npair; ++k)
       if (pairs_.j[k] < n_) {
+        if (threads) {
 #pragma omp atomic
-        ++jfirst_[pairs_.j[k] + 1];
+          ++jfirst_[pairs_.j[k] + 1];
+        } else {
+          ++jfirst_[pairs_.j[k] + 1];
+        }
       }
     for (std::size_t p = 0; p < n_; ++p) jfirst_[p + 1] += jfirst_[p];
     jpairs_.resize(jfirst_[n_]);
     // jfirst_[p] serves as p's cursor, ending at p + 1's start; then shifted back.
-#pragma omp parallel for schedule(static) if (par)
+#pragma omp parallel for schedule(static) if (threads)
     for (std::size_t k = 0; k < npair; ++k)
       if (pairs_.j[k] < n_) {
         std::uint32_t slot;
+        if (threads) {
 #pragma omp atomic capture
-        slot = jfirst_[pairs_.j[k]]++;
+          slot = jfirst_[pairs_.j[k]]++;
+        } else {
+          slot = jfirst_[pairs_.j[k]]++;
+        }
         jpairs_[slot] = static_cast<std::uint32_t>(k);
       }
     for (std::size_t p = n_; p > 0; --p) jfirst_[p] = jfirst_[p - 1];
     jfirst_[0] = 0;
-#pragma omp parallel for schedule(static) if (par)
+    if (!threads) return;  // filled in pair order already
+#pragma omp parallel for schedule(static)
     for (std::size_t p = 0; p < n_; ++p)
       std::sort(jpairs_.begin() + static_cast<std::ptrdiff_t>(jfirst_[p]),
                 jpairs_.begin() + static_cast<std::ptrdiff_t>(jfirst_[p + 1]));
