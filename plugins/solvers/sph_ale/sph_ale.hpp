@@ -34,6 +34,7 @@
 #include "pelton/domain.hpp"
 #include "pelton/kernel.hpp"
 #include "pelton/limiter.hpp"
+#include "pelton/parallel.hpp"
 #include "pelton/riemann.hpp"
 
 namespace pelton::sph {
@@ -115,6 +116,9 @@ inline std::optional<std::pair<std::string, std::string>> validate(const Setting
   return std::nullopt;
 }
 
+/// Loops shorter than this stay serial: starting the threads would cost more.
+inline constexpr std::size_t parallel_min = 10000;
+
 template <int D>
 class SphAle final : public Domain, public ParticleCoupling {
  public:
@@ -164,7 +168,6 @@ class SphAle final : public Domain, public ParticleCoupling {
     for (int d = 0; d < D; ++d) w0 *= lat.spacing[d];
 
     state_.assign(n_ * (2 * D + 2), 0.0);
-    h_all_.assign(n_, h_);
     std::array<Index, 3> k{0, 0, 0};
     for (std::size_t p = 0; p < n_; ++p) {
       std::array<Real, 3> x{0, 0, 0}, v{0, 0, 0};
@@ -202,42 +205,16 @@ class SphAle final : public Domain, public ParticleCoupling {
     if (geometry_dirty_ || geometry_overlap_ != overlap_active_) build_geometry();
     ghost_states(t);
     if (set_.limiter != Limiter::none) gradients();
+    std::size_t failed = 0;
     switch (set_.limiter) {
-      case Limiter::none:
-        fill_batch<Limiter::none>();
-        break;
-      case Limiter::minmod:
-        fill_batch<Limiter::minmod>();
-        break;
-      case Limiter::van_leer:
-        fill_batch<Limiter::van_leer>();
-        break;
-      case Limiter::superbee:
-        fill_batch<Limiter::superbee>();
-        break;
-      case Limiter::unlimited:
-        fill_batch<Limiter::unlimited>();
-        break;
+      case Limiter::none: failed = pair_fluxes<Limiter::none>(); break;
+      case Limiter::minmod: failed = pair_fluxes<Limiter::minmod>(); break;
+      case Limiter::van_leer: failed = pair_fluxes<Limiter::van_leer>(); break;
+      case Limiter::superbee: failed = pair_fluxes<Limiter::superbee>(); break;
+      case Limiter::unlimited: failed = pair_fluxes<Limiter::unlimited>(); break;
     }
-    const std::size_t np = pairs_.size();
-    RiemannBatch b;
-    b.n = np;
-    b.rho_l = rl_.data();
-    b.u_l = ul_.data();
-    b.rho_r = rr_.data();
-    b.u_r = ur_.data();
-    b.s = s_.data();
-    b.mass_flux = mf_.data();
-    b.momentum_flux = pf_.data();
-    const RiemannResult res = riemann_->solve(b);
-    if (!res.ok()) {
-      const std::size_t k = np == 0 ? 0 : std::min(res.failed, np - 1);
-      return failure(pairs_.i[k], "vacuum in Riemann problem");
-    }
-    if (set_.renormalise)
-      scatter<true>(dudt);
-    else
-      scatter<false>(dudt);
+    if (failed < pairs_.size()) return failure(pairs_.i[failed], "vacuum in Riemann problem");
+    accumulate(dudt);
     return std::nullopt;
   }
 
@@ -245,6 +222,8 @@ class SphAle final : public Domain, public ParticleCoupling {
   /// particle's own motion (the Riemann problems are solved in frames moving with v0).
   [[nodiscard]] Real stable_dt(Real cfl) const override {
     Real smax = 0;
+    // max is exact, so the reduction does not depend on the thread count.
+#pragma omp parallel for schedule(static) reduction(max : smax) if (n_ > parallel_min)
     for (std::size_t i = 0; i < n_; ++i) {
       const Real c = eos_.sound_speed(prho_[i]);
       Real rel2 = 0;
@@ -345,7 +324,11 @@ class SphAle final : public Domain, public ParticleCoupling {
   [[nodiscard]] std::size_t count() const override { return n_; }
   [[nodiscard]] std::span<const Real> positions() const override { return {state_.data(), n_ * D}; }
   [[nodiscard]] std::span<const Real> volumes() const override { return {state_.data() + ow(), n_}; }
-  [[nodiscard]] std::span<const Real> smoothing_lengths() const override { return h_all_; }
+  [[nodiscard]] std::span<const Real> smoothing_lengths() const override {
+    // Filled on first use: only couplings ask, and h is one constant.
+    if (h_all_.size() != n_) h_all_.assign(n_, h_);
+    return h_all_;
+  }
   [[nodiscard]] std::span<const Real> densities() const override { return {prho_.data(), n_}; }
   [[nodiscard]] std::span<const Real> velocities() const override { return {pv_.data(), n_ * D}; }
   [[nodiscard]] const Kernel& kernel() const override { return *kernel_; }
@@ -462,14 +445,17 @@ class SphAle final : public Domain, public ParticleCoupling {
     const Real* w = state_.data() + ow();
     const Real* m = state_.data() + om();
     const Real* mom = state_.data() + op();
-    for (std::size_t i = 0; i < n_; ++i) prho_[i] = m[i] / w[i];
-    for (std::size_t i = 0; i < n_; ++i)
+#pragma omp parallel for schedule(static) if (n_ > parallel_min)
+    for (std::size_t i = 0; i < n_; ++i) {
+      prho_[i] = m[i] / w[i];
       for (int d = 0; d < D; ++d) pv_[i * D + d] = mom[i * D + d] / m[i];
+    }
     switch (set_.transport) {
       case Transport::eulerian:
         std::fill(pv0_.begin(), pv0_.end(), 0.0);
         break;
       case Transport::lagrangian:
+#pragma omp parallel for schedule(static) if (n_ > parallel_min)
         for (std::size_t i = 0; i < n_; ++i) {
           const Real a = transport_ramp(state_.data() + i * D);
           for (int d = 0; d < D; ++d) pv0_[i * D + d] = a * pv_[i * D + d];
@@ -523,7 +509,7 @@ class SphAle final : public Domain, public ParticleCoupling {
       transport_of(&px_[p * D], &pv_[p * D], &pv0_[p * D]);
     }
     if (rebuild) {
-      search_.build(px_.data(), np, n_, reach, candidates_);
+      search_.build(px_.data(), np, n_, reach, candidates_, false);
       ++searches_;
       x_ref_.assign(px_.begin(), px_.begin() + static_cast<std::ptrdiff_t>(n_ * D));
       candidates_valid_ = !overlap_active_;
@@ -532,13 +518,20 @@ class SphAle final : public Domain, public ParticleCoupling {
 
     const std::size_t npair = pairs_.size();
     grow(g_, npair);
-    kernel_->evaluate(D, h_, npair, pairs_.r.data(), nullptr, g_.data());
+    // One batched kernel call per thread, on a contiguous slice of the pairs.
+#pragma omp parallel if (npair > parallel_min)
+    {
+      const auto [k0, k1] = thread_slice(npair);
+      if (k1 > k0) kernel_->evaluate(D, h_, k1 - k0, pairs_.r.data() + k0, nullptr, g_.data() + k0);
+    }
     // Stored as g = -dW/dr >= 0 and unit normals n = (x_j - x_i)/r, so gradW_ij = g n.
+#pragma omp parallel for schedule(static) if (npair > parallel_min)
     for (std::size_t k = 0; k < npair; ++k) {
       g_[k] = -g_[k];
       const Real inv = 1.0 / pairs_.r[k];
       for (int d = 0; d < D; ++d) pairs_.dx[k * D + d] *= inv;
     }
+    index_pairs();
     if (set_.renormalise) renormalisation();
     mark_touched();
     geometry_dirty_ = false;
@@ -553,8 +546,11 @@ class SphAle final : public Domain, public ParticleCoupling {
   /// partition-correcting gradient that stays antisymmetric, e.g. gradW_ij + (b_i - b_j)
   /// W_ij with b from a graph-Laplacian solve over the overlap (not done).
   void mark_touched() {
+    if (!overlap_active_) {
+      pown_.clear();
+      return;
+    }
     pown_.assign(n_, 0.0);
-    if (!overlap_active_) return;
     const Real* w = state_.data() + ow();
     const std::size_t n_solid = n_ + ghosts_.size();
     auto changed = [&](std::size_t p) { return p >= n_solid || (p < n_ && pvol_[p] != w[p]); };
@@ -600,6 +596,8 @@ class SphAle final : public Domain, public ParticleCoupling {
 
   [[nodiscard]] bool moved_beyond_skin() const {
     const Real limit2 = 0.25 * skin_ * skin_ * radius_ * radius_;
+    bool moved = false;
+#pragma omp parallel for schedule(static) reduction(|| : moved) if (n_ > parallel_min)
     for (std::size_t i = 0; i < n_; ++i) {
       Real r2 = 0;
       for (int d = 0; d < D; ++d) {
@@ -610,32 +608,123 @@ class SphAle final : public Domain, public ParticleCoupling {
         }
         r2 += e * e;
       }
-      if (!(r2 <= limit2)) return true;  // NaN too
+      if (!(r2 <= limit2)) moved = true;  // NaN too
     }
-    return false;
+    return moved;
   }
 
-  /// Pairs of the candidate list closer than R at the current positions (minimum image).
+  /// Per real particle, its pairs: as i the range [ifirst_[p], ifirst_[p + 1]) (the list
+  /// is sorted by i), as j the pair indices jpairs_[jfirst_[p] .. jfirst_[p + 1]) in list
+  /// order. Sums over a particle's pairs then run in the order of a serial scatter loop
+  /// over the list (pairs with p as j have i < p, so they come first), whatever the
+  /// number of threads: the results do not depend on it.
+  void index_pairs() {
+    const std::size_t npair = pairs_.size();
+    const bool par = npair > parallel_min;
+    ifirst_.resize(n_ + 1);
+    jfirst_.assign(n_ + 1, 0);
+    // ifirst_: where each particle's run of the sorted list starts (particles without
+    // pairs get the start of the next run). Each k fills a disjoint range.
+#pragma omp parallel for schedule(static) if (par)
+    for (std::size_t k = 0; k <= npair; ++k) {
+      const std::size_t lo = k == 0 ? 0 : pairs_.i[k - 1] + 1;
+      const std::size_t hi = k == npair ? n_ : pairs_.i[k];
+      for (std::size_t p = lo; p <= hi; ++p) ifirst_[p] = static_cast<std::uint32_t>(k);
+    }
+    // jfirst_ by counting, jpairs_ in pair order. On several threads: integer atomics (the
+    // counts do not depend on the order), then each list sorted into pair order: the same
+    // index as the serial pass, which avoids the atomics' cost on one thread.
+    const bool threads = par && omp_get_max_threads() > 1;
+#pragma omp parallel for schedule(static) if (threads)
+    for (std::size_t k = 0; k < npair; ++k)
+      if (pairs_.j[k] < n_) {
+        if (threads) {
+#pragma omp atomic
+          ++jfirst_[pairs_.j[k] + 1];
+        } else {
+          ++jfirst_[pairs_.j[k] + 1];
+        }
+      }
+    for (std::size_t p = 0; p < n_; ++p) jfirst_[p + 1] += jfirst_[p];
+    jpairs_.resize(jfirst_[n_]);
+    // jfirst_[p] serves as p's cursor, ending at p + 1's start; then shifted back.
+#pragma omp parallel for schedule(static) if (threads)
+    for (std::size_t k = 0; k < npair; ++k)
+      if (pairs_.j[k] < n_) {
+        std::uint32_t slot;
+        if (threads) {
+#pragma omp atomic capture
+          slot = jfirst_[pairs_.j[k]]++;
+        } else {
+          slot = jfirst_[pairs_.j[k]]++;
+        }
+        jpairs_[slot] = static_cast<std::uint32_t>(k);
+      }
+    for (std::size_t p = n_; p > 0; --p) jfirst_[p] = jfirst_[p - 1];
+    jfirst_[0] = 0;
+    if (!threads) return;  // filled in pair order already
+#pragma omp parallel for schedule(static)
+    for (std::size_t p = 0; p < n_; ++p)
+      std::sort(jpairs_.begin() + static_cast<std::ptrdiff_t>(jfirst_[p]),
+                jpairs_.begin() + static_cast<std::ptrdiff_t>(jfirst_[p + 1]));
+  }
+
+
+  /// Pairs of the candidate list closer than R at the current positions (minimum image),
+  /// in candidate order. Each thread filters a contiguous slice of the candidates: it
+  /// counts its pairs, then writes them after those of the slices before it.
   void filter_candidates() {
-    pairs_.clear();
+    const std::size_t nc = candidates_.size();
     const Real r2max = radius_ * radius_;
     std::array<Real, D> period{};
     for (int d = 0; d < D; ++d) period[d] = bounds_.upper[d] - bounds_.lower[d];
-    for (std::size_t k = 0; k < candidates_.size(); ++k) {
+    const auto separation = [&](std::size_t k, std::array<Real, D>& e) {
       const std::size_t a = candidates_.i[k], b = candidates_.j[k];
-      std::array<Real, D> e;
       Real r2 = 0;
       for (int d = 0; d < D; ++d) {
         e[d] = px_[b * D + d] - px_[a * D + d];
         if (periodic_[d]) e[d] -= period[d] * std::round(e[d] / period[d]);
         r2 += e[d] * e[d];
       }
-      if (!(r2 < r2max && r2 > 0)) continue;
-      pairs_.i.push_back(candidates_.i[k]);
-      pairs_.j.push_back(candidates_.j[k]);
-      for (int d = 0; d < D; ++d) pairs_.dx.push_back(e[d]);
-      pairs_.r.push_back(std::sqrt(r2));
+      return r2;
+    };
+    const auto within = [r2max](Real r2) { return r2 < r2max && r2 > 0; };  // false for NaN
+    slice_start_.assign(static_cast<std::size_t>(omp_get_max_threads()) + 1, 0);
+    bool too_many = false;
+#pragma omp parallel if (nc > parallel_min)
+    {
+      const auto [k0, k1] = thread_slice(nc);
+      const auto t = static_cast<std::size_t>(omp_get_thread_num());
+      std::array<Real, D> e;
+      std::size_t count = 0;
+      for (std::size_t k = k0; k < k1; ++k) count += within(separation(k, e)) ? 1 : 0;
+      slice_start_[t + 1] = count;
+#pragma omp barrier
+#pragma omp single
+      {
+        const auto nt = static_cast<std::size_t>(omp_get_num_threads());
+        for (std::size_t q = 0; q < nt; ++q) slice_start_[q + 1] += slice_start_[q];
+        // The pair index (index_pairs()) numbers pairs in 32 bits. No throw inside the
+        // parallel region: an exception may not leave it.
+        too_many = slice_start_[nt] > std::numeric_limits<std::uint32_t>::max();
+        const std::size_t np = too_many ? 0 : slice_start_[nt];
+        pairs_.i.resize(np);
+        pairs_.j.resize(np);
+        pairs_.dx.resize(np * D);
+        pairs_.r.resize(np);
+      }
+      std::size_t out = slice_start_[t];
+      for (std::size_t k = k0; k < k1 && !too_many; ++k) {
+        const Real r2 = separation(k, e);
+        if (!within(r2)) continue;
+        pairs_.i[out] = candidates_.i[k];
+        pairs_.j[out] = candidates_.j[k];
+        for (int d = 0; d < D; ++d) pairs_.dx[out * D + d] = e[d];
+        pairs_.r[out] = std::sqrt(r2);
+        ++out;
+      }
     }
+    if (too_many) throw std::length_error("sph-ale: more than 2^32 particle pairs");
   }
 
   /// Ghosts mirrored across each non-periodic face from every point (real or an earlier
@@ -683,15 +772,18 @@ class SphAle final : public Domain, public ParticleCoupling {
   void renormalisation() {
     const std::size_t np = n_points();
     lmat_.assign(np * D * D, 0.0);
-    for (std::size_t k = 0; k < pairs_.size(); ++k) {
-      const std::size_t i = pairs_.i[k], j = pairs_.j[k];
+    const auto nn_of = [this](std::size_t k) {
       const Eigen::Map<const V> n(&pairs_.dx[k * D]);
-      const M nn = (g_[k] * pairs_.r[k]) * (n * n.transpose());
-      mat(&lmat_[i * D * D]) += pvol_[j] * nn;
-      if (j < n_) Eigen::Map<M>(&lmat_[j * D * D]) += pvol_[i] * nn;
-    }
+      return M((g_[k] * pairs_.r[k]) * (n * n.transpose()));
+    };
+#pragma omp parallel for schedule(static) if (n_ > parallel_min)
     for (std::size_t i = 0; i < n_; ++i) {
-      Eigen::Map<M> a(&lmat_[i * D * D]);
+      M a = M::Zero();
+      for (std::size_t q = jfirst_[i]; q < jfirst_[i + 1]; ++q) {
+        const std::size_t k = jpairs_[q];
+        a += pvol_[pairs_.i[k]] * nn_of(k);
+      }
+      for (std::size_t k = ifirst_[i]; k < ifirst_[i + 1]; ++k) a += pvol_[pairs_.j[k]] * nn_of(k);
       const Real det = a.determinant();
       Real scale = 0;
       for (int d = 0; d < D; ++d) scale = std::max(scale, std::abs(a(d, d)));
@@ -702,6 +794,7 @@ class SphAle final : public Domain, public ParticleCoupling {
         const M inv = a.inverse();
         a = 0.5 * (inv + inv.transpose());  // exactly symmetric
       }
+      mat(&lmat_[i * D * D]) = a;
     }
     for (std::size_t gi = 0; gi < ghosts_.size(); ++gi) {
       const Ghost& gh = ghosts_[gi];
@@ -740,28 +833,33 @@ class SphAle final : public Domain, public ParticleCoupling {
     const std::size_t np = n_points();
     grho_.assign(np * D, 0.0);
     gvel_.assign(np * D * D, 0.0);
-    for (std::size_t k = 0; k < pairs_.size(); ++k) {
-      const std::size_t i = pairs_.i[k], j = pairs_.j[k];
-      const V gw = g_[k] * Eigen::Map<const V>(&pairs_.dx[k * D]);
-      const Real drho = prho_[j] - prho_[i];
-      const V dv = Eigen::Map<const V>(&pv_[j * D]) - Eigen::Map<const V>(&pv_[i * D]);
-      const M dg = dv * gw.transpose();  // (a, b) = dv_a gradW_b
-      vec(&grho_[i * D]) += (pvol_[j] * drho) * gw;
-      mat(&gvel_[i * D * D]) += pvol_[j] * dg;
-      if (j < n_) {
-        vec(&grho_[j * D]) += (pvol_[i] * drho) * gw;
-        mat(&gvel_[j * D * D]) += pvol_[i] * dg;
-      }
-    }
-    if (set_.renormalise) {
-      for (std::size_t i = 0; i < n_; ++i) {
-        const Eigen::Map<const M> l(&lmat_[i * D * D]);
-        Eigen::Map<V> gr(&grho_[i * D]);
+    const bool renormalise = set_.renormalise;
+#pragma omp parallel for schedule(static) if (n_ > parallel_min)
+    for (std::size_t p = 0; p < n_; ++p) {
+      V gr = V::Zero();
+      M gv = M::Zero();
+      // Pair terms: drho gradW and dv (x) gradW, dv_a gradW_b, weighted with the other
+      // point's volume; the same for i and j (both differences and gradW flip sign).
+      const auto add = [&](std::size_t k, std::size_t other) {
+        const std::size_t i = pairs_.i[k], j = pairs_.j[k];
+        const V gw = g_[k] * Eigen::Map<const V>(&pairs_.dx[k * D]);
+        const Real drho = prho_[j] - prho_[i];
+        const V dv = Eigen::Map<const V>(&pv_[j * D]) - Eigen::Map<const V>(&pv_[i * D]);
+        const M dg = dv * gw.transpose();
+        gr += (pvol_[other] * drho) * gw;
+        gv += pvol_[other] * dg;
+      };
+      for (std::size_t q = jfirst_[p]; q < jfirst_[p + 1]; ++q) add(jpairs_[q], pairs_.i[jpairs_[q]]);
+      for (std::size_t k = ifirst_[p]; k < ifirst_[p + 1]; ++k) add(k, pairs_.j[k]);
+      if (renormalise) {
+        const Eigen::Map<const M> l(&lmat_[p * D * D]);
         const V gr_new = l * gr;
-        gr = gr_new;
-        Eigen::Map<M> gv(&gvel_[i * D * D]);
         const M gv_new = gv * l.transpose();
-        gv = gv_new;
+        vec(&grho_[p * D]) = gr_new;
+        mat(&gvel_[p * D * D]) = gv_new;
+      } else {
+        vec(&grho_[p * D]) = gr;
+        mat(&gvel_[p * D * D]) = gv;
       }
     }
     for (std::size_t gi = 0; gi < ghosts_.size(); ++gi) {
@@ -794,18 +892,73 @@ class SphAle final : public Domain, public ParticleCoupling {
     return 0.0;
   }
 
-  /// Left (i) and right (j) states reconstructed to the pair midpoint, normal velocities,
-  /// and the interface velocity s = v0_ij . n, for every pair.
+  /// Riemann batch of one block of pairs (per-thread scratch, so the batch stays in cache).
+  struct Block {
+    std::vector<Real> rl, ul, rr, ur, s, mf, pf, vl, vr;
+  };
+  static constexpr std::size_t block_pairs = 1024;
+
+  /// Fluxes of every pair, block by block: reconstruction, one batched Riemann call,
+  /// and the pair terms of the right-hand side (pair_terms()). Returns the first pair
+  /// whose Riemann problem failed, or pairs_.size().
   template <Limiter L>
-  void fill_batch() {
+  std::size_t pair_fluxes() {
     const std::size_t np = pairs_.size();
-    for (auto* b : {&rl_, &ul_, &rr_, &ur_, &s_, &mf_, &pf_}) grow(*b, np);
-    if constexpr (D > 1) {
-      grow(vl_, np * D);
-      grow(vr_, np * D);
+    grow(fm_, np);
+    grow(tv_, np);
+    grow(fp_, np * D);
+    // 2 gn per pair for the overlap's pressure difference form (mark_touched()); none
+    // without an overlap.
+    if (overlap_active_) {
+      grow(gn2_, np);
+    } else if (!gn2_.empty()) {
+      gn2_.clear();
+      gn2_.shrink_to_fit();
     }
-    for (std::size_t k = 0; k < np; ++k) {
-      const std::size_t i = pairs_.i[k], j = pairs_.j[k];
+    const std::size_t nblock = (np + block_pairs - 1) / block_pairs;
+    blocks_.resize(static_cast<std::size_t>(omp_get_max_threads()));
+    std::size_t failed = np;
+#pragma omp parallel if (np > parallel_min)
+    {
+      Block& blk = blocks_[static_cast<std::size_t>(omp_get_thread_num())];
+      for (auto* v : {&blk.rl, &blk.ul, &blk.rr, &blk.ur, &blk.s, &blk.mf, &blk.pf}) v->resize(block_pairs);
+      if constexpr (D > 1) {
+        blk.vl.resize(block_pairs * D);
+        blk.vr.resize(block_pairs * D);
+      }
+#pragma omp for schedule(static)
+      for (std::size_t q = 0; q < nblock; ++q) {
+        const std::size_t k0 = q * block_pairs, k1 = std::min(np, k0 + block_pairs);
+        fill_batch<L>(k0, k1, blk);
+        RiemannBatch b;
+        b.n = k1 - k0;
+        b.rho_l = blk.rl.data();
+        b.u_l = blk.ul.data();
+        b.rho_r = blk.rr.data();
+        b.u_r = blk.ur.data();
+        b.s = blk.s.data();
+        b.mass_flux = blk.mf.data();
+        b.momentum_flux = blk.pf.data();
+        const RiemannResult res = riemann_->solve(b);
+        if (!res.ok()) {
+#pragma omp critical(sph_ale_riemann_failure)
+          failed = std::min(failed, k0 + res.failed);
+        }
+        if (set_.renormalise)
+          pair_terms<true>(k0, k1, blk);
+        else
+          pair_terms<false>(k0, k1, blk);
+      }
+    }
+    return failed;
+  }
+
+  /// Left (i) and right (j) states reconstructed to the pair midpoint, normal velocities,
+  /// and the interface velocity s = v0_ij . n, for pairs [k0, k1).
+  template <Limiter L>
+  void fill_batch(std::size_t k0, std::size_t k1, Block& blk) const {
+    for (std::size_t k = k0; k < k1; ++k) {
+      const std::size_t i = pairs_.i[k], j = pairs_.j[k], o = k - k0;
       const Eigen::Map<const V> n(&pairs_.dx[k * D]);
       const Eigen::Map<const V> vi(&pv_[i * D]), vj(&pv_[j * D]);
       Real rho_l = prho_[i], rho_r = prho_[j];
@@ -823,14 +976,14 @@ class SphAle final : public Domain, public ParticleCoupling {
           v_r[a] -= 0.5 * lim<L>(aj[a], dva);
         }
       }
-      rl_[k] = rho_l;
-      rr_[k] = rho_r;
-      ul_[k] = v_l.dot(n);
-      ur_[k] = v_r.dot(n);
-      s_[k] = 0.5 * (Eigen::Map<const V>(&pv0_[i * D]) + Eigen::Map<const V>(&pv0_[j * D])).dot(n);
+      blk.rl[o] = rho_l;
+      blk.rr[o] = rho_r;
+      blk.ul[o] = v_l.dot(n);
+      blk.ur[o] = v_r.dot(n);
+      blk.s[o] = 0.5 * (Eigen::Map<const V>(&pv0_[i * D]) + Eigen::Map<const V>(&pv0_[j * D])).dot(n);
       if constexpr (D > 1) {
-        vec(&vl_[k * D]) = v_l;
-        vec(&vr_[k * D]) = v_r;
+        vec(&blk.vl[o * D]) = v_l;
+        vec(&blk.vr[o * D]) = v_r;
       }
     }
   }
@@ -839,18 +992,13 @@ class SphAle final : public Domain, public ParticleCoupling {
   /// (v0_j - v0_i) . gradW_ij; dx_i/dt = v0_i; gravity m_i g. With renormalisation
   /// gradW_ij -> (L_i + L_j)/2 gradW_ij (antisymmetric, so still conservative); the
   /// Riemann flux acts along n, so only the component n . gradW enters the fluxes.
+  /// Per pair, once for both particles: the mass term 2 (n . gradW) F_m (fm_), the ALE
+  /// volume term (v0_j - v0_i) . gradW (tv_) and the momentum flux vector (fp_).
   template <bool Renorm>
-  void scatter(std::span<Real> dudt) {
-    std::fill(dudt.begin(), dudt.end(), 0.0);
-    Real* dx = dudt.data();
-    Real* dw = dudt.data() + ow();
-    Real* dm = dudt.data() + om();
-    Real* dp = dudt.data() + op();
-    const Real* w = state_.data() + ow();
+  void pair_terms(std::size_t k0, std::size_t k1, const Block& blk) {
     const std::size_t n_solid = n_ + ghosts_.size();
-    for (std::size_t i = 0; i < n_ * D; ++i) dx[i] = pv0_[i];
-    for (std::size_t k = 0; k < pairs_.size(); ++k) {
-      const std::size_t i = pairs_.i[k], j = pairs_.j[k];
+    for (std::size_t k = k0; k < k1; ++k) {
+      const std::size_t i = pairs_.i[k], j = pairs_.j[k], o = k - k0;
       const Eigen::Map<const V> n(&pairs_.dx[k * D]);
       V gw = g_[k] * n;
       Real gn = g_[k];
@@ -860,29 +1008,60 @@ class SphAle final : public Domain, public ParticleCoupling {
         gw = 0.5 * (lsum * gw);
         gn = n.dot(gw);
       }
-      const Real mf = mf_[k];
-      const Real fm = 2.0 * gn * mf;
-      V fp = (2.0 * gn * pf_[k]) * n;
+      const Real mf = blk.mf[o];
+      V fp = (2.0 * gn * blk.pf[o]) * n;
       if constexpr (D > 1) {
         // Tangential velocity upwinded with the sign of the mass flux.
-        const V up = mf >= 0 ? V(Eigen::Map<const V>(&vl_[k * D])) : V(Eigen::Map<const V>(&vr_[k * D]));
+        const V up = mf >= 0 ? V(Eigen::Map<const V>(&blk.vl[o * D])) : V(Eigen::Map<const V>(&blk.vr[o * D]));
         const V vt = up - up.dot(n) * n;
         fp += (2.0 * gn * mf) * vt;
       }
-      const Real tv = (Eigen::Map<const V>(&pv0_[j * D]) - Eigen::Map<const V>(&pv0_[i * D])).dot(gw);
-      const Real ai = w[i] * pvol_[j];
-      dm[i] -= ai * fm;
-      dw[i] += ai * tv;
-      vec(dp + i * D) -= ai * (fp - (2.0 * gn * pown_[i]) * n);
-      if (j < n_) {
-        const Real aj = w[j] * pvol_[i];
-        dm[j] += aj * fm;
-        dw[j] += aj * tv;
-        vec(dp + j * D) += aj * (fp - (2.0 * gn * pown_[j]) * n);
-      }
+      fm_[k] = 2.0 * gn * mf;
+      tv_[k] = (Eigen::Map<const V>(&pv0_[j * D]) - Eigen::Map<const V>(&pv0_[i * D])).dot(gw);
+      vec(&fp_[k * D]) = fp;
+      if (!gn2_.empty()) gn2_[k] = 2.0 * gn;
     }
+  }
+
+  /// Per particle, its pair terms in list order (index_pairs()): the sums of a serial
+  /// scatter loop over the pairs, for any number of threads.
+  void accumulate(std::span<Real> dudt) const {
+    Real* dx = dudt.data();
+    Real* dw = dudt.data() + ow();
+    Real* dm = dudt.data() + om();
+    Real* dp = dudt.data() + op();
+    const Real* w = state_.data() + ow();
     const Real* m = state_.data() + om();
-    for (std::size_t i = 0; i < n_; ++i) Eigen::Map<V>(dp + i * D) += m[i] * gravity_;
+    const bool difference = !gn2_.empty();  // see mark_touched()
+#pragma omp parallel for schedule(static) if (n_ > parallel_min)
+    for (std::size_t p = 0; p < n_; ++p) {
+      Real sm = 0, sw = 0;
+      V sp = V::Zero();
+      // The pair's momentum flux as particle p sees it: with p_E - p_p where p is touched.
+      auto flux = [&](std::size_t k) -> V {
+        const Eigen::Map<const V> fp(&fp_[k * D]);
+        if (!difference) return fp;
+        return fp - (gn2_[k] * pown_[p]) * Eigen::Map<const V>(&pairs_.dx[k * D]);
+      };
+      for (std::size_t q = jfirst_[p]; q < jfirst_[p + 1]; ++q) {
+        const std::size_t k = jpairs_[q];
+        const Real a = w[p] * pvol_[pairs_.i[k]];
+        sm += a * fm_[k];
+        sw += a * tv_[k];
+        sp += a * flux(k);
+      }
+      for (std::size_t k = ifirst_[p]; k < ifirst_[p + 1]; ++k) {
+        const Real a = w[p] * pvol_[pairs_.j[k]];
+        sm -= a * fm_[k];
+        sw += a * tv_[k];
+        sp -= a * flux(k);
+      }
+      for (int d = 0; d < D; ++d) dx[p * D + d] = pv0_[p * D + d];
+      dm[p] = sm;
+      dw[p] = sw;
+      sp += m[p] * gravity_;
+      vec(dp + p * D) = sp;
+    }
   }
 
   Settings set_;
@@ -900,7 +1079,7 @@ class SphAle final : public Domain, public ParticleCoupling {
   std::size_t n_ = 0;
   Real h_ = 0, radius_ = 0, skin_ = 0;
   std::vector<Real> state_;
-  std::vector<Real> h_all_;
+  mutable std::vector<Real> h_all_;
 
   // Points: real [0, n), ghosts, external. Position and volume are the effective ones
   // (x_bar, w_bar) when an overlap is set.
@@ -916,7 +1095,12 @@ class SphAle final : public Domain, public ParticleCoupling {
   std::size_t searches_ = 0;
   PairList<D> pairs_;  // within R; dx holds unit normals after build_geometry()
   std::vector<Real> g_;
-  std::vector<Real> rl_, ul_, rr_, ur_, s_, mf_, pf_, vl_, vr_;
+  std::vector<std::uint32_t> ifirst_, jfirst_;  // see index_pairs()
+  std::vector<std::uint32_t> jpairs_;
+  std::vector<std::size_t> slice_start_;  // filter_candidates(): output offset per thread
+  std::vector<Real> fm_, tv_, fp_;  // pair terms, see pair_terms()
+  std::vector<Real> gn2_;           // 2 gn per pair, with an overlap only
+  std::vector<Block> blocks_;        // one per thread
 
   Overlap overlap_;
   bool overlap_active_ = false;
