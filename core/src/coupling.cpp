@@ -590,21 +590,20 @@ void CouplingManager::limit_fv_steps(std::size_t max_steps) { impl_->max_fv_step
 
 std::vector<MemoryUse> CouplingManager::memory() const {
   const auto& I = *impl_;
-  auto bytes = [](const auto&... v) { return ((v.capacity() * sizeof(typename std::decay_t<decltype(v)>::value_type)) + ...); };
   std::vector<MemoryUse> out;
-  out.push_back({"particle geometry key of the last re-tag (x, w, h)", bytes(I.key_x, I.key_w, I.key_h),
+  out.push_back({"particle geometry key of the last re-tag (x, w, h)", capacity_bytes(I.key_x, I.key_w, I.key_h),
                  "particles are re-tagged only when they moved"});
   out.push_back({"cut particles (w_bar, x_bar, covered volume)",
-                 bytes(I.cut.w_bar, I.cut.x_bar, I.cut.covered_volume) +
-                     bytes(I.scratch_cut.w_bar, I.scratch_cut.x_bar, I.scratch_cut.covered_volume),
+                 capacity_bytes(I.cut.w_bar, I.cut.x_bar, I.cut.covered_volume) +
+                     capacity_bytes(I.scratch_cut.w_bar, I.scratch_cut.x_bar, I.scratch_cut.covered_volume),
                  "FV cells overlap the particles"});
   for (const auto& m : I.meshes) {
     out.push_back({fmt::format("interpolation weights particles -> {} ghosts ({} ghosts, {} weights)", m.name,
                                m.weights.targets(), m.weights.weight.size()),
-                   bytes(m.weights.offset, m.weights.source, m.weights.weight, m.ghost_x),
+                   capacity_bytes(m.weights.offset, m.weights.source, m.weights.weight, m.ghost_x),
                    "the FV region's ghosts take their values from the particles"});
     out.push_back({fmt::format("ghost values of {} (current, window start and end, sent)", m.name),
-                   bytes(m.g_rho, m.g_v, m.g0_rho, m.g0_v, m.g1_rho, m.g1_v, m.send_rho, m.send_v),
+                   capacity_bytes(m.g_rho, m.g_v, m.g0_rho, m.g0_v, m.g1_rho, m.g1_v, m.send_rho, m.send_v),
                    I.mode == CouplingTimeStepping::subcycle ? "coupling.time_stepping = subcycle (time interpolation)"
                                                             : "coupling.time_stepping = global"});
   }

@@ -146,11 +146,19 @@ TEST(Cli, ExplainNamesWhatIsLoadedAndWhyAndRunsNothing) {
   const auto skipped = r.out.substr(r.out.find("not loaded"));
   for (const char* s : {"fv", "mls", "shepard", "hll"}) EXPECT_NE(skipped.find(s), std::string::npos) << s;
   EXPECT_FALSE(fs::exists(dir / "out")) << "--explain must not run or write anything";
+  EXPECT_NE(r.out.find("overlap: w_bar, x_bar, cells, pressure difference terms (not allocated: no overlap)"),
+            std::string::npos)
+      << r.out;
+  // First order: no gradient arrays, and --explain says why.
+  const auto first = pelton("run " + kScenes + "shock_tube_sph.toml --explain --set domains.sph.limiter=\"none\"");
+  ASSERT_EQ(first.code, 0) << first.out;
+  EXPECT_NE(first.out.find("-  MUSCL gradients of rho and v (not allocated: limiter = none)"), std::string::npos)
+      << first.out;
 
   const auto c = pelton("run " + kScenes + "shock_tube_coupled.toml --explain");
   ASSERT_EQ(c.code, 0) << c.out;
   for (const char* s : {"because coupling.interpolator.type = \"mls\"", "interpolation weights particles -> fv ghosts",
-                        "cut particles"})
+                        "cut particles", "MUSCL divided differences (limiter = minmod (MUSCL))"})
     EXPECT_NE(c.out.find(s), std::string::npos) << s << "\n" << c.out;
   fs::remove_all(dir);
 }

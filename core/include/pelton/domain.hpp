@@ -65,6 +65,12 @@ struct MemoryUse {
   std::string why;    ///< the scene setting that asks for it, e.g. "limiter = minmod (MUSCL)"
 };
 
+/// Bytes some vectors hold (their capacity), for Domain::memory().
+template <class... Vec>
+[[nodiscard]] std::size_t capacity_bytes(const Vec&... v) {
+  return (std::size_t{0} + ... + (v.capacity() * sizeof(typename Vec::value_type)));
+}
+
 /// A failed state check: which point, where, what.
 struct Failure {
   std::string what;  ///< e.g. "non-finite density", "negative volume", "vacuum in Riemann problem"

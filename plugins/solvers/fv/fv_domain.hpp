@@ -60,6 +60,22 @@ class FvDomain final : public Domain, public MeshCoupling {
   [[nodiscard]] Samples samples() const override;
   [[nodiscard]] std::optional<Failure> check() const override;
   [[nodiscard]] MeshCoupling* mesh_coupling() override { return this; }
+  [[nodiscard]] std::vector<MemoryUse> memory() const override {
+    const bool muscl = limiter_ != Limiter::none;
+    return {
+        {"state (rho, rho u)", capacity_bytes(state_), "always"},
+        {"geometry: faces, centres, volumes, spacings", capacity_bytes(faces_, centres_, volumes_, inv_volumes_, xe_, half_, dinv_),
+         "always"},
+        {"primitives with 2 ghosts per side", capacity_bytes(re_, ue_), "always"},
+        {"face states and fluxes", capacity_bytes(rl_, ul_, rr_, ur_, s_, fm_, fp_), "always"},
+        {"MUSCL divided differences", capacity_bytes(dr_, du_),
+         muscl ? "limiter = " + std::string(limiter_names[static_cast<int>(limiter_)]) + " (MUSCL)"
+               : "not allocated: limiter = none"},
+        {"coupled ghosts (positions, values)", capacity_bytes(coupled_positions_, coupled_rho_, coupled_u_),
+         coupled_positions_.empty() ? "not allocated: no face of the region inside the global domain"
+                                    : "faces of the region inside the global domain"},
+    };
+  }
 
   // MeshCoupling
   [[nodiscard]] Box region() const override;

@@ -20,6 +20,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <limits>
 #include <memory>
 #include <optional>
@@ -342,6 +343,53 @@ class SphAle final : public Domain, public ParticleCoupling {
     overlap_ = std::move(o);
     overlap_active_ = !overlap_.w_bar.empty() || ne > 0;
     if (overlap_active_ || geometry_overlap_) geometry_dirty_ = true;
+  }
+
+  /// Blocks made at the first right-hand side: their expected size before that.
+  static MemoryUse at_first_step(MemoryUse u, std::size_t expected) {
+    if (u.bytes == 0 && expected > 0) {
+      u.bytes = expected;
+      u.why += "; allocated at the first step";
+    }
+    return u;
+  }
+  static std::string short_number(Real v) {
+    std::array<char, 32> b{};
+    std::snprintf(b.data(), b.size(), "%g", v);
+    return b.data();
+  }
+
+  [[nodiscard]] std::vector<MemoryUse> memory() const override {
+    const bool muscl = set_.limiter != Limiter::none;
+    std::vector<MemoryUse> out = {
+        {"state (x, w, m, m v) and smoothing lengths", capacity_bytes(state_, h_all_), "always"},
+        {"points: positions, volumes, rho, v, v0 (particles, ghosts, cells)", capacity_bytes(px_, pvol_, prho_, pv_, pv0_),
+         "always"},
+        {"wall/periodic ghosts", capacity_bytes(ghosts_), "boundary faces within a kernel support"},
+        {"Verlet candidates (i, j) and their reference positions",
+         capacity_bytes(candidates_.i, candidates_.j, candidates_.dx, candidates_.r, x_ref_),
+         "skin = " + short_number(set_.skin) + " (reused until a particle moves skin R / 2)"},
+        {"pairs (i, j, normal, r), kernel gradients, pair index",
+         capacity_bytes(pairs_.i, pairs_.j, pairs_.dx, pairs_.r, g_, ifirst_, jfirst_, jpairs_), "always"},
+        at_first_step({"pair terms (mass, volume, momentum)", capacity_bytes(fm_, tv_, fp_), "always"},
+                      pairs_.size() * (2 + D) * sizeof(Real)),
+        at_first_step({"MUSCL gradients of rho and v", capacity_bytes(grho_, gvel_),
+                       muscl ? "limiter = " + std::string(limiter_names[static_cast<int>(set_.limiter)]) + " (MUSCL)"
+                             : "not allocated: limiter = none"},
+                      muscl ? px_.size() * (1 + D) * sizeof(Real) : 0),
+        {"renormalisation matrices L_i", capacity_bytes(lmat_),
+         set_.renormalise ? "renormalise = true" : "not allocated: renormalise = false"},
+        {"overlap: w_bar, x_bar, cells, pressure difference terms",
+         capacity_bytes(overlap_.w_bar, overlap_.x_bar, overlap_.cells.x, overlap_.cells.volume, overlap_.cells.rho,
+                        overlap_.cells.v, gn2_, pown_),
+         overlap_active_ ? "FV cells overlap the particles" : "not allocated: no overlap"},
+    };
+    std::size_t scratch = 0;
+    for (const auto& b : blocks_) scratch += capacity_bytes(b.rl, b.ul, b.rr, b.ur, b.s, b.mf, b.pf, b.vl, b.vr);
+    out.push_back({"Riemann batch scratch (" + std::to_string(blocks_.size()) + " x " + std::to_string(block_pairs) +
+                       " pairs)",
+                   scratch, "one block per thread"});
+    return out;
   }
 
   // ---- introspection (tests, diagnostics) ---------------------------------------------
