@@ -40,6 +40,7 @@ std::uint64_t fnv1a(std::string_view bytes) {
 const char* byte_order() { return std::endian::native == std::endian::little ? "little" : "big"; }
 
 void append(std::string& out, const std::vector<Real>& v) {
+  if (v.empty()) return;  // data() may be null
   const auto* p = reinterpret_cast<const char*>(v.data());  // raw bytes: bit-exact doubles
   out.append(p, v.size() * sizeof(Real));
 }
@@ -198,7 +199,7 @@ Checkpoint read_checkpoint(const fs::path& file) {
     auto take = [&](std::size_t n, std::vector<Real>& v) {
       if (n > (payload.size() - off) / sizeof(Real)) throw fail("corrupted: array sizes exceed the payload");
       v.resize(n);
-      std::memcpy(v.data(), payload.data() + off, n * sizeof(Real));
+      if (n > 0) std::memcpy(v.data(), payload.data() + off, n * sizeof(Real));  // data() may be null
       off += n * sizeof(Real);
     };
     for (const auto& d : h.at("domains")) {

@@ -97,15 +97,18 @@ const double kB = kRho0 * kC0 * kC0 / kGamma;  // Tait stiffness of the stabilit
 }  // namespace
 
 // Beyond the vacuum threshold (u_R - u_L = 1200 > 2 (c_L + c_R) / (gamma - 1) = 966.7 m/s)
-// the Roe solver keeps going until a density turns negative, 78 steps in: the run stops
-// there, and the snapshots written before (run.output_every) and the last good state remain.
+// the Roe solver keeps going until a density falls below the model's vacuum (1 % of rho0),
+// 20 steps in: the run stops there, and the snapshots written before (run.output_every)
+// and the last good state remain.
 TEST(Cavitation, StopsWithExitThreeAndKeepsTheOutputsWrittenBeforeTheFailure) {
   const double every = 2.0e-6;
   const RunOutput r = pelton_run("cavitation_roe", kStability / "cavitation_fv.toml",
                            {"domains.fv.riemann.type=roe", "run.output_every=2.0e-6"});
   ASSERT_EQ(r.exit_code, 3) << r.log;
   // The diagnostic on stderr names what, domain, step, time, point, position and state.
-  EXPECT_NE(r.log.find("numerical failure: non-positive density in domain 'fv' at step "), std::string::npos) << r.log;
+  EXPECT_NE(r.log.find("numerical failure: vacuum (cavitation): density below 1 % of rho0 in domain 'fv' at step "),
+            std::string::npos)
+      << r.log;
   for (const char* part : {", t = ", " s: point ", " at x = (", "), rho = ", ", v = ("})
     EXPECT_NE(r.log.find(part), std::string::npos) << part << "\n" << r.log;
 
@@ -113,12 +116,12 @@ TEST(Cavitation, StopsWithExitThreeAndKeepsTheOutputsWrittenBeforeTheFailure) {
   EXPECT_EQ(j["status"], "failed");
   const auto& f = j["failure"];
   EXPECT_EQ(f["domain"], "fv");
-  EXPECT_EQ(f["what"], "non-positive density");
+  EXPECT_EQ(f["what"], "vacuum (cavitation): density below 1 % of rho0");
   const auto step = f["step"].get<std::size_t>();
   const double t_fail = f["time"].get<double>();
   EXPECT_GT(step, 10u) << "the failure is expected well into the run";
   EXPECT_GT(t_fail, 0.0);
-  EXPECT_LE(f["rho"].get<double>(), 0.0);
+  EXPECT_LT(f["rho"].get<double>(), 0.01 * kRho0);
   // Where the vacuum opens: within a few cells of x0 = 0.5.
   EXPECT_NEAR(f["x"][0].get<double>(), 0.5, 0.02);
   EXPECT_EQ(f["final_csv_is_last_good_state"], true);
@@ -187,13 +190,16 @@ TEST(StrongShock, DensityRatioTwoCompletesConservingMassWithTheBoundaryImpulseAs
 // ---- Solver problems found by the stability study (not fixed here; see docs/stability.md) --
 
 // NUMERICS.md: vacuum "must be detected and reported". HLL and Rusanov keep rho > 0
-// (positivity-preserving) and run through the cavitating data to the end time, exit 0,
-// with densities of a few kg/m^3 (p within 1e-17 B of -B) and no diagnostic.
-TEST(SolverProblems, DISABLED_HllAndRusanovStopWithADiagnosticOnCavitatingData) {
+// (positivity-preserving) and used to run through the cavitating data to the end time with
+// densities of a few kg/m^3 (p within 1e-17 B of -B); the solvers' state check now stops
+// them at the model's vacuum, rho < 1 % of rho0.
+TEST(SolverProblems, HllAndRusanovStopWithADiagnosticOnCavitatingData) {
   for (const char* rs : {"hll", "rusanov"}) {
     const RunOutput r = pelton_run(std::string("cavitation_") + rs, kStability / "cavitation_fv.toml",
                              {std::string("domains.fv.riemann.type=") + rs});
     EXPECT_EQ(r.exit_code, 3) << rs << ": cavitation not reported\n" << r.log;
+    EXPECT_NE(r.log.find("vacuum (cavitation): density below 1 % of rho0 in domain 'fv'"), std::string::npos)
+        << rs << "\n" << r.log;
   }
 }
 

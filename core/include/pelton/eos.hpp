@@ -25,6 +25,10 @@ struct Tait {
   Real gamma = 7.0;
 
   [[nodiscard]] Real B() const { return rho0 * c0 * c0 / gamma; }
+  /// Below this density the fluid counts as cavitated: p + B < 0.01^gamma B (1e-14 B for
+  /// water), the vacuum of the model, which has no vapour phase. Solvers stop there with
+  /// a diagnostic; positivity-preserving fluxes would otherwise run on at p = -B.
+  [[nodiscard]] Real vacuum_density() const { return 1e-2 * rho0; }
   [[nodiscard]] Real pressure(Real rho) const { return B() * (power(rho / rho0, gamma) - 1.0); }
   [[nodiscard]] Real sound_speed(Real rho) const { return c0 * power(rho / rho0, 0.5 * (gamma - 1.0)); }
   /// Inverse of pressure(); tension is allowed down to p = -B (rho -> 0).

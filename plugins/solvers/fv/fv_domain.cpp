@@ -442,6 +442,8 @@ std::optional<Failure> FvDomain::check() const {
       what = "non-finite density";
     } else if (!(rho > 0)) {
       what = "non-positive density";
+    } else if (rho < eos_.vacuum_density()) {
+      what = "vacuum (cavitation): density below 1 % of rho0";
     } else if (!std::isfinite(mom) || !std::isfinite(mom / rho)) {
       what = "non-finite velocity";
     }

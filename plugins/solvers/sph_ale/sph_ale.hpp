@@ -314,7 +314,9 @@ class SphAle final : public Domain, public ParticleCoupling {
         finite = finite && std::isfinite(state_[i * D + d]) && std::isfinite(state_[op() + i * D + d]);
       if (!finite) return failure(i, "non-finite state");
       if (!(state_[ow() + i] > 0)) return failure(i, "non-positive volume");
-      if (!(state_[om() + i] / state_[ow() + i] > 0)) return failure(i, "non-positive density");
+      const Real rho = state_[om() + i] / state_[ow() + i];
+      if (!(rho > 0)) return failure(i, "non-positive density");
+      if (rho < eos_.vacuum_density()) return failure(i, "vacuum (cavitation): density below 1 % of rho0");
     }
     return std::nullopt;
   }
