@@ -18,8 +18,8 @@ using namespace pelton;
 
 namespace {
 
-/// VmRSS / VmHWM of /proc/self/status, in bytes (0 where unknown).
-std::size_t proc_status_kib(const std::string& field) {
+/// VmRSS / VmHWM of /proc/self/status (given there in kB), in bytes; 0 where unknown.
+std::size_t proc_status_bytes(const std::string& field) {
   std::ifstream in("/proc/self/status");
   std::string line;
   while (std::getline(in, line))
@@ -93,6 +93,6 @@ void explain_run(const Scene& scene, const Registry& registry, const Simulation&
     os << "  coupling: none (a single domain: no tags, weights or ghost exchange)\n";
   }
   os << fmt::format("  reported in all: {}; process resident now {}, peak {}\n", format_bytes(static_cast<double>(total)),
-                    format_bytes(static_cast<double>(proc_status_kib("VmRSS"))),
-                    format_bytes(static_cast<double>(proc_status_kib("VmHWM"))));
+                    format_bytes(static_cast<double>(proc_status_bytes("VmRSS"))),
+                    format_bytes(static_cast<double>(proc_status_bytes("VmHWM"))));
 }

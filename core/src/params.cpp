@@ -256,13 +256,7 @@ void Params::fail(std::string_view key, std::string message) const {
 Params Params::from_toml(std::string_view toml_text, const Schema& schema, std::string_view name,
                          Registry* registry) {
   const std::string file(name);
-  toml::table doc;
-  try {
-    doc = toml::parse(toml_text, std::string_view(file));
-  } catch (const toml::parse_error& e) {
-    throw SceneError(std::vector<Diagnostic>{
-        Diagnostic{detail::pos_of_error(e, file), fmt::format("TOML syntax error: {}", e.description())}});
-  }
+  toml::table doc = detail::parse_document(toml_text, file);
   std::vector<Diagnostic> diags;
   // Outside a scene there is no run context; checks see the defaults (1D, water).
   const Context context;

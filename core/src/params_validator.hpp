@@ -108,4 +108,14 @@ inline SourcePos pos_of_error(const toml::parse_error& e, const std::string& fil
   return to_pos(e.source(), {file, 0, 0});
 }
 
+/// The document, or a SceneError with the syntax error's position in `file`.
+inline toml::table parse_document(std::string_view text, const std::string& file) {
+  try {
+    return toml::parse(text, std::string_view(file));
+  } catch (const toml::parse_error& e) {
+    throw SceneError(std::vector<Diagnostic>{
+        Diagnostic{pos_of_error(e, file), fmt::format("TOML syntax error: {}", e.description())}});
+  }
+}
+
 }  // namespace pelton::detail

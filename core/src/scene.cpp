@@ -684,13 +684,7 @@ Scene Scene::load(const std::filesystem::path& file, const std::vector<Override>
 Scene Scene::parse(std::string_view text, std::string_view name, const std::vector<Override>& overrides,
                    Registry& registry) {
   const std::string file(name);
-  toml::table doc;
-  try {
-    doc = toml::parse(text, std::string_view(file));
-  } catch (const toml::parse_error& e) {
-    throw SceneError(std::vector<Diagnostic>{
-        Diagnostic{detail::pos_of_error(e, file), fmt::format("TOML syntax error: {}", e.description())}});
-  }
+  toml::table doc = detail::parse_document(text, file);
 
   std::vector<Diagnostic> diags;
   for (const Override& o : overrides) apply_override(doc, o, diags);

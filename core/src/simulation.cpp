@@ -213,22 +213,19 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
   const auto start = Clock::now();
   auto last_progress = start;
   auto last_checkpoint_wall = start;
-  Real t = clock.t;
+  // The loop advances the clock itself, so that a checkpoint takes it as it is.
+  Real& t = clock.t;
   const Real t_start = t;
-  std::size_t snapshot = clock.snapshot;
-  Real next_output = clock.next_output;
-  Real next_checkpoint = clock.next_checkpoint;
+  std::size_t& snapshot = clock.snapshot;
+  Real& next_output = clock.next_output;
+  Real& next_checkpoint = clock.next_checkpoint;
   const Real t_tol = 1e-12 * end_time;
   const double wall_before = clock.wall_time_s;
 
   auto write_checkpoint_now = [&] {
     if (!opt.write_files) return;
     CheckpointClock k = clock;
-    k.t = t;
     k.steps = r.steps;
-    k.snapshot = snapshot;
-    k.next_output = next_output;
-    k.next_checkpoint = next_checkpoint;
     k.wall_time_s = wall_before + seconds_since(start);
     const auto file = opt.output_dir / checkpoint_file_name(r.steps);
     write_checkpoint(file, checkpoint(k));

@@ -396,13 +396,7 @@ class StudyParser {
 
 Study parse_study(std::string_view text, std::string_view name, const fs::path& base_dir) {
   const std::string file(name);
-  toml::table doc;
-  try {
-    doc = toml::parse(text, std::string_view(file));
-  } catch (const toml::parse_error& e) {
-    throw SceneError(std::vector<Diagnostic>{
-        Diagnostic{detail::pos_of_error(e, file), fmt::format("TOML syntax error: {}", e.description())}});
-  }
+  toml::table doc = detail::parse_document(text, file);
   std::vector<Diagnostic> diags;
   Study study = StudyParser(file, base_dir, diags).parse(doc);
   if (!diags.empty()) {

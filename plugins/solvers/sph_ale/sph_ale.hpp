@@ -639,8 +639,9 @@ class SphAle final : public Domain, public ParticleCoupling {
       if (j < n_) jump[j] = std::max(jump[j], dp);
     }
     for (std::size_t i = 0; i < n_; ++i) {
+      if (!touched[i]) continue;  // most particles: no pressure to compute
       const Real p = eos_.pressure(prho_[i]);
-      if (touched[i] && jump[i] <= 3e-3 * (p + B)) pown_[i] = p;
+      if (jump[i] <= 3e-3 * (p + B)) pown_[i] = p;
     }
   }
 
