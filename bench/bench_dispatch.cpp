@@ -58,7 +58,7 @@ inline Flux linearized_flux(const Tait& eos, Real rho_l, Real u_l, Real rho_r, R
     return {m, m * u_r + p_r, true};
   }
   if (!(p_e > -eos.B())) return {0.0, -eos.B(), false};
-  const Real rho_e = eos.density_near(p_e, rho_l + (p_e - p_l) / (c_l * c_l));
+  const Real rho_e = eos.density_near(p_e, pelton::Tait::density_taylor(eos.gamma, rho_l, p_l, c_l, p_e));
   const Real m = rho_e * (u_e - s);
   return {m, m * u_e + p_e, true};
 }

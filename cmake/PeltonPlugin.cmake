@@ -1,5 +1,8 @@
 # pelton_add_plugin(<target> PLUGIN <name> COMPONENTS <category>/<name>... SOURCES <files>...
-#                   [OUTPUT_DIRECTORY <dir>] [NO_INSTALL])
+#                   [OUTPUT_DIRECTORY <dir>] [NO_INSTALL] [SIMD])
+#
+# SIMD compiles the plugin with -fno-trapping-math, which vectorised batch loops need
+# (see pelton/simd.hpp).
 #
 # Builds a plugin shared library and writes its discovery manifest
 # `<library file>.pelton.toml` next to it. The core reads manifests to know which library
@@ -8,7 +11,7 @@
 #
 # Used in-tree and, through find_package(Pelton), by out-of-tree plugins.
 function(pelton_add_plugin target)
-  cmake_parse_arguments(PARSE_ARGV 1 ARG "NO_INSTALL" "PLUGIN;OUTPUT_DIRECTORY;VERSION" "COMPONENTS;SOURCES")
+  cmake_parse_arguments(PARSE_ARGV 1 ARG "NO_INSTALL;SIMD" "PLUGIN;OUTPUT_DIRECTORY;VERSION" "COMPONENTS;SOURCES")
   if(NOT ARG_PLUGIN)
     set(ARG_PLUGIN ${target})
   endif()
@@ -43,6 +46,12 @@ function(pelton_add_plugin target)
     CXX_VISIBILITY_PRESET hidden
     VISIBILITY_INLINES_HIDDEN ON)
   target_compile_definitions(${target} PRIVATE PELTON_PLUGIN_NAME="${ARG_PLUGIN}")
+  # SIMD: loops written to vectorise (pelton/simd.hpp) need GCC to speculate floating-point
+  # operations out of branches, which it does only without trapping math. Results do not
+  # change (no reassociation, no contraction); Pelton never unmasks FP traps.
+  if(ARG_SIMD AND CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+    target_compile_options(${target} PRIVATE -fno-trapping-math)
+  endif()
 
   set(list "")
   foreach(c IN LISTS ARG_COMPONENTS)

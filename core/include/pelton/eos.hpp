@@ -19,6 +19,26 @@ namespace pelton {
   }
 }
 
+namespace detail {
+template <unsigned K>
+inline void int_power_bits(Real& r, Real& b) {
+  if constexpr ((K & 1U) != 0) r *= b;
+  if constexpr ((K >> 1U) != 0) {
+    b *= b;
+    int_power_bits<(K >> 1U)>(r, b);
+  }
+}
+}  // namespace detail
+
+/// x^K for a compile-time K: the products of int_power(x, K) in the same order (equal bit
+/// for bit), written out, so that loops calling it have no inner loop and vectorise.
+template <unsigned K>
+[[nodiscard]] inline Real int_power(Real x) {
+  Real r = 1.0, b = x;
+  detail::int_power_bits<K>(r, b);
+  return r;
+}
+
 struct Tait {
   Real rho0 = 1000.0;
   Real c0 = 1450.0;
@@ -54,7 +74,31 @@ struct Tait {
     return std::pow(x, e);
   }
 
+  /// rho(p) to second order about a state (rho_a, p_a, c_a) of the EOS: e = (p - p_a)/c_a^2,
+  /// rho_a + e - (g - 1)/(2 rho_a) e^2 (drho/dp = 1/c^2, d2rho/dp2 = -(g - 1)/(rho c^4)).
+  /// The start of density_near() in the Riemann solvers: two Newton steps from it are
+  /// converged for density jumps up to about 1 % (the tangent alone: about 0.3 %).
+  [[nodiscard]] static Real density_taylor(Real g, Real rho_a, Real p_a, Real c_a, Real p) {
+    const Real e = (p - p_a) / (c_a * c_a);
+    return rho_a + e - (0.5 * (g - 1.0)) * (e * e) / rho_a;
+  }
+
   /// Newton on z^g = p/B + 1 (z = rho/rho0, g = gamma a whole number >= 2) from rho_guess.
+  /// Always newton_min_steps steps, then more (up to 6) while a step exceeds 1e-9 z: a
+  /// batched loop can then run the first steps without branches and vectorise
+  /// (riemann/linearized), and agree with this function bit for bit.
+  static constexpr int newton_min_steps = 2;
+  /// One Newton step: the correction dz, z -> z - dz (inv_g = 1/g).
+  [[nodiscard]] static Real newton_step(Real z, unsigned g, Real y, Real inv_g) {
+    return newton_correction(z, int_power(z, g - 1), y, inv_g);
+  }
+  /// The same from zg1 = z^(g-1).
+  [[nodiscard]] static Real newton_correction(Real z, Real zg1, Real y, Real inv_g) {
+    return (zg1 * z - y) * inv_g / zg1;
+  }
+  /// The step size below which the iteration stops: the error after a step is about
+  /// (g - 1)/2 dz^2 / z, below round-off there.
+  [[nodiscard]] static bool newton_converged(Real dz, Real z) { return std::abs(dz) <= 1e-9 * z; }
   template <class E>
   [[nodiscard]] static Real newton_density(const E& eos, unsigned g, Real p, Real rho_guess) {
     const Real y = p / eos.B() + 1.0;
@@ -62,11 +106,9 @@ struct Tait {
     const Real inv_g = 1.0 / static_cast<Real>(g);
     Real z = rho_guess / eos.rho0;
     for (int it = 0; it < 6 && z > 0; ++it) {
-      const Real zg1 = int_power(z, g - 1);
-      const Real dz = (zg1 * z - y) * inv_g / zg1;
+      const Real dz = eos.newton_step(z, g, y, inv_g);
       z -= dz;
-      // The error after a step is about (g - 1)/2 dz^2 / z: below round-off here.
-      if (std::abs(dz) <= 1e-9 * z) return eos.rho0 * z;
+      if (it + 1 >= newton_min_steps && newton_converged(dz, z)) return eos.rho0 * z;
     }
     return eos.density(p);
   }
@@ -83,10 +125,14 @@ struct TaitFixed {
   Tait tait;
 
   [[nodiscard]] Real B() const { return b; }
-  [[nodiscard]] Real pressure(Real rho) const { return b * (int_power(rho / rho0, G) - 1.0); }
+  [[nodiscard]] Real pressure(Real rho) const { return b * (int_power<G>(rho / rho0) - 1.0); }
   [[nodiscard]] Real sound_speed(Real rho) const {
-    if constexpr (G % 2 == 1) return c0 * int_power(rho / rho0, (G - 1) / 2);
+    if constexpr (G % 2 == 1) return c0 * int_power<(G - 1) / 2>(rho / rho0);
     return tait.sound_speed(rho);
+  }
+  /// Tait::newton_step with the power written out (g is G).
+  [[nodiscard]] static Real newton_step(Real z, unsigned /*g*/, Real y, Real inv_g) {
+    return Tait::newton_correction(z, int_power<G - 1>(z), y, inv_g);
   }
   [[nodiscard]] Real density(Real p) const { return tait.density(p); }
   [[nodiscard]] Real density_near(Real p, Real rho_guess) const {

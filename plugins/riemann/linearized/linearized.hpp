@@ -3,7 +3,12 @@
 // The star state comes from the acoustic approximation; its density is rho_E = rho(p_E)
 // from the Tait EOS (not a linearised density), so the sampled state lies on the EOS and
 // equal states return the physical flux exactly.
+#include <cmath>
+#include <cstddef>
+#include <limits>
+
 #include "pelton/riemann.hpp"
+#include "pelton/simd.hpp"
 
 namespace pelton::riemann {
 
@@ -20,10 +25,10 @@ class Linearized final : public RiemannSolver {
   RiemannResult solve(const RiemannBatch& b) const override {
     // Water's gamma = 7 with the powers fixed at compile time; any other gamma through
     // Tait (same results: TaitFixed does the same products).
-    if (eos_.gamma == 7.0) {
-      const TaitFixed<7> eos(eos_);
-      return solve_pointwise(b, [eos](RiemannState l, RiemannState r, Real s) { return flux_of(eos, l, r, s); });
-    }
+    if (eos_.gamma == 7.0) return solve_batch(TaitFixed<7>(eos_), b);
+    const Real g = eos_.gamma;
+    if (g >= 2.0 && g <= 32.0 && g == std::floor(g)) return solve_batch(Tait(eos_), b);
+    // A fractional gamma: rho(p_E) by pow (Tait::density_near), one interface at a time.
     const Tait eos = eos_;
     return solve_pointwise(b, [eos](RiemannState l, RiemannState r, Real s) { return flux_of(eos, l, r, s); });
   }
@@ -31,22 +36,99 @@ class Linearized final : public RiemannSolver {
   [[nodiscard]] RiemannFlux flux(RiemannState l, RiemannState r, Real s) const { return flux_of(eos_, l, r, s); }
 
  private:
+  /// Acoustic star state (u_E, p_E) from both states, their pressures and sound speeds.
+  /// (Plain numbers, no RiemannState: structs in a simd loop block its vectorisation.)
+  static void star(Real rho_l, Real u_l, Real rho_r, Real u_r, Real p_l, Real p_r, Real c_l, Real c_r,
+                   Real& u_e, Real& p_e) {
+    const Real du = u_r - u_l;
+    if constexpr (V == AcousticVariant::averaged) {
+      const Real z = 0.25 * (rho_l + rho_r) * (c_l + c_r);
+      u_e = 0.5 * (u_l + u_r) - (p_r - p_l) / (2.0 * z);
+      p_e = 0.5 * (p_l + p_r) - 0.5 * z * du;
+    } else {
+      const Real z_l = rho_l * c_l, z_r = rho_r * c_r;
+      const Real inv = 1.0 / (z_l + z_r);
+      u_e = (z_l * u_l + z_r * u_r + p_l - p_r) * inv;
+      p_e = (z_r * p_l + z_l * p_r - z_l * z_r * du) * inv;
+    }
+  }
+
+  /// The batch in two passes. The first is the whole solver without branches: both wave
+  /// selections computed and blended, rho(p_E) by Tait::newton_min_steps Newton steps,
+  /// so the compiler vectorises it (two interfaces per instruction with SSE2, four with
+  /// AVX2: PELTON_SIMD_CLONES). An
+  /// interface it cannot settle (no star state beyond vacuum, a Newton iteration that
+  /// needs more steps: a strong wave) gets a NaN mass flux, and the second pass
+  /// recomputes those with the pointwise flux_of(), whose first steps are the same
+  /// operations: the batch equals flux() bit for bit.
+  template <class Eos>
+  PELTON_SIMD_CLONES static RiemannResult solve_batch(const Eos eos, const RiemannBatch& b) {
+    const std::size_t n = b.n;
+    const Real* __restrict rho_l = b.rho_l;
+    const Real* __restrict u_l = b.u_l;
+    const Real* __restrict rho_r = b.rho_r;
+    const Real* __restrict u_r = b.u_r;
+    const Real* __restrict s = b.s;
+    Real* __restrict mass = b.mass_flux;
+    Real* __restrict momentum = b.momentum_flux;
+    const Real B = eos.B(), rho0 = eos.rho0;
+    const Real gamma = eos_gamma(eos);
+    const unsigned g = static_cast<unsigned>(gamma);
+    const Real inv_g = 1.0 / static_cast<Real>(g);
+    const Real unsettled = std::numeric_limits<Real>::quiet_NaN();
+#pragma omp simd
+    for (std::size_t i = 0; i < n; ++i) {
+      const Real rl = rho_l[i], ul = u_l[i], rr = rho_r[i], ur = u_r[i], si = s[i];
+      const Real p_l = eos.pressure(rl), p_r = eos.pressure(rr);
+      const Real c_l = eos.sound_speed(rl), c_r = eos.sound_speed(rr);
+      Real u_e, p_e;
+      star(rl, ul, rr, ur, p_l, p_r, c_l, c_r, u_e, p_e);
+      const bool left = si < ul - c_l;
+      // Bitwise & and | below: every comparison is evaluated, so there is no branch
+      // (a short-circuit would make later comparisons conditional, and GCC does not
+      // speculate floating-point comparisons, which may trap, out of a branch).
+      const bool right = !left & (si > ur + c_r);
+      const Real y = p_e / B + 1.0;
+      Real z = Tait::density_taylor(gamma, rl, p_l, c_l, p_e) / rho0;
+      bool positive = z > 0;
+      static_assert(Tait::newton_min_steps == 2, "the steps below are written out");
+      Real dz = eos.newton_step(z, g, y, inv_g);
+      z -= dz;
+      positive = positive & (z > 0);
+      dz = eos.newton_step(z, g, y, inv_g);
+      z -= dz;
+      const bool settled = left | right | ((p_e > -B) & (y > 0) & positive & Tait::newton_converged(dz, z));
+      // Two-way selects of values computed above: GCC if-converts those into blends.
+      const Real rho_e = rho0 * z;
+      const Real rho_o = right ? rr : rho_e, u_o = right ? ur : u_e, p_o = right ? p_r : p_e;
+      const Real rho = left ? rl : rho_o, u = left ? ul : u_o, p = left ? p_l : p_o;
+      const Real m = rho * (u - si);
+      mass[i] = settled ? m : unsettled;
+      momentum[i] = m * u + p;
+    }
+    RiemannResult res;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!std::isnan(mass[i])) continue;
+      const RiemannFlux f = flux_of(eos, RiemannState{rho_l[i], u_l[i]}, RiemannState{rho_r[i], u_r[i]}, s[i]);
+      mass[i] = f.mass;
+      momentum[i] = f.momentum;
+      if (!f.ok && res.ok()) res.failed = i;
+    }
+    return res;
+  }
+
+  static Real eos_gamma(const Tait& e) { return e.gamma; }
+  template <unsigned G>
+  static Real eos_gamma(const TaitFixed<G>&) {
+    return G;
+  }
+
   template <class Eos>
   [[nodiscard]] static RiemannFlux flux_of(const Eos& eos, RiemannState l, RiemannState r, Real s) {
     const Real p_l = eos.pressure(l.rho), p_r = eos.pressure(r.rho);
     const Real c_l = eos.sound_speed(l.rho), c_r = eos.sound_speed(r.rho);
-    const Real du = r.u - l.u;
     Real u_e, p_e;
-    if constexpr (V == AcousticVariant::averaged) {
-      const Real z = 0.25 * (l.rho + r.rho) * (c_l + c_r);
-      u_e = 0.5 * (l.u + r.u) - (p_r - p_l) / (2.0 * z);
-      p_e = 0.5 * (p_l + p_r) - 0.5 * z * du;
-    } else {
-      const Real z_l = l.rho * c_l, z_r = r.rho * c_r;
-      const Real inv = 1.0 / (z_l + z_r);
-      u_e = (z_l * l.u + z_r * r.u + p_l - p_r) * inv;
-      p_e = (z_r * p_l + z_l * p_r - z_l * z_r * du) * inv;
-    }
+    star(l.rho, l.u, r.rho, r.u, p_l, p_r, c_l, c_r, u_e, p_e);
     // Wave selection on the ray x/t = s: outside the acoustic fan the upwind state.
     if (s < l.u - c_l) {
       const Real m = l.rho * (l.u - s);
@@ -59,9 +141,9 @@ class Linearized final : public RiemannSolver {
     // The acoustic star pressure has no floor: below -B (tension beyond the vacuum
     // density) no state exists. Report it with finite vacuum values.
     if (!(p_e > -eos.B())) return {0.0, -eos.B(), false};
-    // The tangent of the EOS at the left state is close to rho(p_e) (second order in
-    // p_e - p_l): a good start for the Newton iteration that replaces a pow.
-    const Real rho_e = eos.density_near(p_e, l.rho + (p_e - p_l) / (c_l * c_l));
+    // The EOS expanded about the left state to second order is close to rho(p_e) (third
+    // order in p_e - p_l): a good start for the Newton iteration that replaces a pow.
+    const Real rho_e = eos.density_near(p_e, Tait::density_taylor(eos_gamma(eos), l.rho, p_l, c_l, p_e));
     const Real m = rho_e * (u_e - s);
     return {m, m * u_e + p_e, true};
   }
