@@ -7,6 +7,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
+#include <random>
 #include <iostream>
 #include <memory>
 #include <string>
@@ -16,6 +18,7 @@
 #include "pelton/exact.hpp"
 #include "pelton/registry.hpp"
 #include "pelton/riemann.hpp"
+#include "linearized/linearized.hpp"
 
 namespace {
 
@@ -37,9 +40,10 @@ pelton::Registry& registry() {
 }
 
 /// `params`: TOML keys of the solver's table besides `type` (empty: schema defaults).
-std::shared_ptr<RiemannSolver> load(const std::string& name, const std::string& params = {}) {
+std::shared_ptr<RiemannSolver> load(const std::string& name, const std::string& params = {},
+                                    const Tait& eos = water) {
   pelton::Context ctx;
-  ctx.eos = water;
+  ctx.eos = eos;
   if (params.empty()) {
     const auto& info = registry().info(Category::riemann, name);
     return registry().create<RiemannSolver>(pelton::Params::defaults(info.schema, name), ctx);
@@ -155,6 +159,60 @@ TEST(LinearizedSolver, SelectsTheUpwindStateOutsideTheAcousticFan) {
   }
   // Inside the fan: the star state, whose mass flux is not the upwind one.
   EXPECT_NE(flux(*solver, l, r, head_l + 1.0).mass, pelton::physical_flux(water, l, head_l + 1.0).mass);
+}
+
+// The batch runs a vectorised branch-free pass (AVX2 clone on CPUs that have it) and
+// recomputes the interfaces it cannot settle one at a time: strong waves whose density
+// needs more Newton steps, supersonic rays, vacuum. Whatever path an interface takes, its
+// fluxes must be the one-interface call's to the bit, and the failure index the first one.
+TEST(LinearizedSolver, BatchEqualsOneInterfaceCallsBitForBitOnEveryPath) {
+  std::mt19937_64 gen(2026);
+  std::uniform_real_distribution<Real> unit(0.0, 1.0);
+  for (const Real gamma : {7.0, 5.0, 7.15}) {  // TaitFixed<7>, Tait with powers, Tait with pow
+    for (const char* variant : {"averaged", "impedance"}) {
+      const auto solver = load("linearized", fmt::format("variant = \"{}\"", variant), Tait{1000.0, 1450.0, gamma});
+      // 4099 interfaces (not a multiple of the vector width): a third weak (jumps below
+      // 0.1 %), a third moderate (up to 3 %), a sixth strong (up to 60 %), the rest
+      // near vacuum; rays anywhere from far left to far right of the fan.
+      const std::size_t n = 4099;
+      std::vector<Real> rl(n), ul(n), rr(n), ur(n), s(n), m(n), mom(n);
+      for (std::size_t i = 0; i < n; ++i) {
+        const Real amp = i % 6 < 2 ? 1e-3 : i % 6 < 4 ? 3e-2 : i % 6 == 4 ? 0.6 : 0.0;
+        if (i % 6 == 5) {  // near vacuum: strong rarefaction
+          rl[i] = rr[i] = 1000.0 * (0.995 + 0.01 * unit(gen));
+          ul[i] = -1500.0 - 3000.0 * unit(gen);
+          ur[i] = -ul[i];
+        } else {
+          rl[i] = 1000.0 * (1.0 + amp * (2.0 * unit(gen) - 1.0));
+          rr[i] = 1000.0 * (1.0 + amp * (2.0 * unit(gen) - 1.0));
+          ul[i] = 1450.0 * amp * (2.0 * unit(gen) - 1.0);
+          ur[i] = 1450.0 * amp * (2.0 * unit(gen) - 1.0);
+        }
+        s[i] = (unit(gen) < 0.9 ? 100.0 : 4000.0) * (2.0 * unit(gen) - 1.0);
+      }
+      const pelton::RiemannBatch b{n, rl.data(), ul.data(), rr.data(), ur.data(), s.data(), m.data(), mom.data()};
+      const pelton::RiemannResult res = solver->solve(b);
+      // Reference: the header's pointwise flux() (scalar code, the generic Tait), not the
+      // plugin called with one interface, which would run the same vector pass.
+      const Tait eos{1000.0, 1450.0, gamma};
+      const auto pointwise = [&](RiemannState l, RiemannState r, Real ray) {
+        using pelton::riemann::AcousticVariant;
+        using pelton::riemann::Linearized;
+        if (std::string(variant) == "averaged") return Linearized<AcousticVariant::averaged>(eos).flux(l, r, ray);
+        return Linearized<AcousticVariant::impedance>(eos).flux(l, r, ray);
+      };
+      std::size_t first_failed = n, different = 0;
+      for (std::size_t i = 0; i < n; ++i) {
+        const RiemannFlux f = pointwise({rl[i], ul[i]}, {rr[i], ur[i]}, s[i]);
+        if (!f.ok && first_failed == n) first_failed = i;
+        if (std::memcmp(&f.mass, &m[i], sizeof(Real)) != 0 || std::memcmp(&f.momentum, &mom[i], sizeof(Real)) != 0)
+          ++different;
+      }
+      EXPECT_EQ(different, 0U) << "gamma " << gamma << ", " << variant;
+      ASSERT_LT(first_failed, n) << "the near-vacuum cases must include failures";
+      EXPECT_EQ(res.failed, first_failed) << "gamma " << gamma << ", " << variant;
+    }
+  }
 }
 
 // ---- exact -----------------------------------------------------------------------------------
