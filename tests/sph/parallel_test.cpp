@@ -40,10 +40,10 @@ class ParallelRun : public ::testing::Test {
     return o;
   }
 
-  /// Serial and 2-thread runs agree exactly in every sampled field.
-  void expect_identical(const std::string& text, const std::vector<pelton::Override>& sets) {
+  /// Serial and `threads`-thread runs agree exactly in every sampled field.
+  void expect_identical(const std::string& text, const std::vector<pelton::Override>& sets, int threads = 2) {
     const Outcome a = run(text, sets, 1);
-    const Outcome b = run(text, sets, 2);
+    const Outcome b = run(text, sets, threads);
     EXPECT_EQ(a.result.exit_code, 0);
     ASSERT_EQ(a.result.steps, b.result.steps);
     ASSERT_GT(a.result.steps, 1);
@@ -104,6 +104,39 @@ limiter = "minmod"
 renormalise = true
 )";
   expect_identical(scene, {});
+}
+
+// Three slices of a 2D lattice stored row by row: a particle near a slice boundary gets
+// pair terms from its own and from the earlier slices' threads (the shared particles of
+// the SPH right-hand side), whose sums must still come out in list order.
+TEST_F(ParallelRun, Sph2dChannelIsIdenticalOnThreeThreads) {
+  const char* scene = R"(
+[run]
+dimension = 2
+end_time = 1.0e-6
+cfl = 0.4
+integrator = "ssp-rk2"
+[geometry]
+lower = [0.0, 0.0]
+upper = [1.0, 0.016]
+[boundary]
+xmin = "transmissive"
+xmax = "transmissive"
+ymin = "wall"
+ymax = "wall"
+[initial]
+type = "riemann"
+x0 = 0.5
+left = { rho = 1100.0, u = 5.0 }
+right = { rho = 1000.0, u = 0.0 }
+[domains.sph]
+solver = "sph-ale"
+particles = 1000
+transport = "lagrangian"
+limiter = "minmod"
+renormalise = true
+)";
+  expect_identical(scene, {}, 3);
 }
 
 TEST_F(ParallelRun, FvShockTubeWithMusclIsIdenticalOnTwoThreads) {

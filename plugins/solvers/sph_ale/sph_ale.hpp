@@ -208,14 +208,14 @@ class SphAle final : public Domain, public ParticleCoupling {
     if (set_.limiter != Limiter::none) gradients();
     std::size_t failed = 0;
     switch (set_.limiter) {
-      case Limiter::none: failed = pair_fluxes<Limiter::none>(); break;
-      case Limiter::minmod: failed = pair_fluxes<Limiter::minmod>(); break;
-      case Limiter::van_leer: failed = pair_fluxes<Limiter::van_leer>(); break;
-      case Limiter::superbee: failed = pair_fluxes<Limiter::superbee>(); break;
-      case Limiter::unlimited: failed = pair_fluxes<Limiter::unlimited>(); break;
+      case Limiter::none: failed = pair_fluxes<Limiter::none>(dudt); break;
+      case Limiter::minmod: failed = pair_fluxes<Limiter::minmod>(dudt); break;
+      case Limiter::van_leer: failed = pair_fluxes<Limiter::van_leer>(dudt); break;
+      case Limiter::superbee: failed = pair_fluxes<Limiter::superbee>(dudt); break;
+      case Limiter::unlimited: failed = pair_fluxes<Limiter::unlimited>(dudt); break;
     }
     if (failed < pairs_.size()) return failure(pairs_.i[failed], "vacuum in Riemann problem");
-    accumulate(dudt);
+    finish_rhs(dudt);
     return std::nullopt;
   }
 
@@ -373,8 +373,7 @@ class SphAle final : public Domain, public ParticleCoupling {
          "skin = " + short_number(set_.skin) + " (reused until a particle moves skin R / 2)"},
         {"pairs (i, j, normal, r), kernel gradients, pair index",
          capacity_bytes(pairs_.i, pairs_.j, pairs_.dx, pairs_.r, g_, ifirst_, jfirst_, jpairs_), "always"},
-        at_first_step({"pair terms (mass, volume, momentum)", capacity_bytes(fm_, tv_, fp_), "always"},
-                      pairs_.size() * (2 + D) * sizeof(Real)),
+        {"per-thread particle slices, shared-particle marks", capacity_bytes(slice_first_, shared_), "always"},
         at_first_step({"MUSCL gradients of rho and v", capacity_bytes(grho_, gvel_),
                        muscl ? "limiter = " + std::string(limiter_names[static_cast<int>(set_.limiter)]) + " (MUSCL)"
                              : "not allocated: limiter = none"},
@@ -383,13 +382,14 @@ class SphAle final : public Domain, public ParticleCoupling {
          set_.renormalise ? "renormalise = true" : "not allocated: renormalise = false"},
         {"overlap: w_bar, x_bar, cells, pressure difference terms",
          capacity_bytes(overlap_.w_bar, overlap_.x_bar, overlap_.cells.x, overlap_.cells.volume, overlap_.cells.rho,
-                        overlap_.cells.v, gn2_, pown_),
+                        overlap_.cells.v, pown_),
          overlap_active_ ? "FV cells overlap the particles" : "not allocated: no overlap"},
     };
     std::size_t scratch = 0;
-    for (const auto& b : blocks_) scratch += capacity_bytes(b.rl, b.ul, b.rr, b.ur, b.s, b.mf, b.pf, b.vl, b.vr);
+    for (const auto& b : blocks_)
+      scratch += capacity_bytes(b.rl, b.ul, b.rr, b.ur, b.s, b.mf, b.pf, b.vl, b.vr, b.spill);
     out.push_back({"Riemann batch scratch (" + std::to_string(blocks_.size()) + " x " + std::to_string(block_pairs) +
-                       " pairs)",
+                       " pairs) and shared-particle terms",
                    scratch, "one block per thread"});
     return out;
   }
@@ -584,6 +584,7 @@ class SphAle final : public Domain, public ParticleCoupling {
     index_pairs();
     if (set_.renormalise) renormalisation();
     mark_touched();
+    shared_threads_ = 0;  // new pairs: pair_fluxes() marks the shared particles again
     geometry_dirty_ = false;
     geometry_overlap_ = overlap_active_;
   }
@@ -882,8 +883,12 @@ class SphAle final : public Domain, public ParticleCoupling {
   /// inlet/outlet ghosts, whose state is imposed), external points have none.
   void gradients() {
     const std::size_t np = n_points();
-    grho_.assign(np * D, 0.0);
-    gvel_.assign(np * D * D, 0.0);
+    // Every particle and ghost gets its gradient below; external points (cells) have none.
+    const std::size_t n_solid = n_ + ghosts_.size();
+    grho_.resize(np * D);
+    gvel_.resize(np * D * D);
+    std::fill(grho_.begin() + static_cast<std::ptrdiff_t>(n_solid * D), grho_.end(), 0.0);
+    std::fill(gvel_.begin() + static_cast<std::ptrdiff_t>(n_solid * D * D), gvel_.end(), 0.0);
     const bool renormalise = set_.renormalise;
 #pragma omp parallel for schedule(static) if (n_ > parallel_min)
     for (std::size_t p = 0; p < n_; ++p) {
@@ -944,42 +949,58 @@ class SphAle final : public Domain, public ParticleCoupling {
   }
 
   /// Riemann batch of one block of pairs (per-thread scratch, so the batch stays in cache).
+  /// A pair term for a particle shared between threads (pair_fluxes()).
+  struct Spill {
+    std::uint32_t p;
+    Real m, w;
+    std::array<Real, D> mv;
+  };
   struct Block {
     std::vector<Real> rl, ul, rr, ur, s, mf, pf, vl, vr;
+    std::vector<Spill> spill;
   };
   static constexpr std::size_t block_pairs = 1024;
 
-  /// Fluxes of every pair, block by block: reconstruction, one batched Riemann call,
-  /// and the pair terms of the right-hand side (pair_terms()). Returns the first pair
-  /// whose Riemann problem failed, or pairs_.size().
+  /// Fluxes of every pair, block by block: reconstruction, one batched Riemann call, and
+  /// the pair's terms added to both particles' right-hand sides (scatter()). Returns the
+  /// first pair whose Riemann problem failed, or pairs_.size().
+  ///
+  /// The sums come out the same, to the bit, for any number of threads: they are those of
+  /// one serial loop over the pair list, which adds each particle's terms in list order.
+  /// Thread t takes the pairs of its particles [P_t, P_t+1) (the list is sorted by i) and
+  /// adds into its own particles; a particle that also gets terms from another thread's
+  /// pairs (a j of a pair across a slice boundary; mark_shared()) receives all its terms
+  /// through per-thread buffers instead, which are added after the parallel loop in
+  /// thread order, i.e. in list order. One thread: no buffer, the serial loop itself.
   template <Limiter L>
-  std::size_t pair_fluxes() {
+  std::size_t pair_fluxes(std::span<Real> dudt) {
     const std::size_t np = pairs_.size();
-    grow(fm_, np);
-    grow(tv_, np);
-    grow(fp_, np * D);
-    // 2 gn per pair for the overlap's pressure difference form (mark_touched()); none
-    // without an overlap.
-    if (overlap_active_) {
-      grow(gn2_, np);
-    } else if (!gn2_.empty()) {
-      gn2_.clear();
-      gn2_.shrink_to_fit();
-    }
-    const std::size_t nblock = (np + block_pairs - 1) / block_pairs;
-    blocks_.resize(static_cast<std::size_t>(omp_get_max_threads()));
+    Real* dw = dudt.data() + ow();
+    Real* dm = dudt.data() + om();
+    Real* dp = dudt.data() + op();
+    const int threads = np > parallel_min ? omp_get_max_threads() : 1;
+    mark_shared(threads);
+    blocks_.resize(static_cast<std::size_t>(threads));
     std::size_t failed = np;
-#pragma omp parallel if (np > parallel_min)
+#pragma omp parallel num_threads(threads) if (threads > 1)
     {
-      Block& blk = blocks_[static_cast<std::size_t>(omp_get_thread_num())];
+      const auto t = static_cast<std::size_t>(omp_get_thread_num());
+      Block& blk = blocks_[t];
       for (auto* v : {&blk.rl, &blk.ul, &blk.rr, &blk.ur, &blk.s, &blk.mf, &blk.pf}) v->resize(block_pairs);
       if constexpr (D > 1) {
         blk.vl.resize(block_pairs * D);
         blk.vr.resize(block_pairs * D);
       }
-#pragma omp for schedule(static)
-      for (std::size_t q = 0; q < nblock; ++q) {
-        const std::size_t k0 = q * block_pairs, k1 = std::min(np, k0 + block_pairs);
+      blk.spill.clear();
+      const std::size_t p0 = slice_first_[t], p1 = slice_first_[t + 1];
+      for (std::size_t p = p0; p < p1; ++p) {
+        dm[p] = 0;
+        dw[p] = 0;
+        for (int d = 0; d < D; ++d) dp[p * D + d] = 0;
+      }
+      const std::size_t kend = ifirst_[p1];
+      for (std::size_t k0 = ifirst_[p0]; k0 < kend; k0 += block_pairs) {
+        const std::size_t k1 = std::min(kend, k0 + block_pairs);
         fill_batch<L>(k0, k1, blk);
         RiemannBatch b;
         b.n = k1 - k0;
@@ -995,31 +1016,92 @@ class SphAle final : public Domain, public ParticleCoupling {
 #pragma omp critical(sph_ale_riemann_failure)
           failed = std::min(failed, k0 + res.failed);
         }
-        if (set_.renormalise)
-          pair_terms<true>(k0, k1, blk);
+        const bool difference = !pown_.empty();  // see mark_touched()
+        if (set_.renormalise && difference)
+          scatter<true, true>(k0, k1, blk, dm, dw, dp);
+        else if (set_.renormalise)
+          scatter<true, false>(k0, k1, blk, dm, dw, dp);
+        else if (difference)
+          scatter<false, true>(k0, k1, blk, dm, dw, dp);
         else
-          pair_terms<false>(k0, k1, blk);
+          scatter<false, false>(k0, k1, blk, dm, dw, dp);
       }
     }
+    // Shared particles: their terms in list order (thread order, each thread's in order).
+    for (std::size_t p = 0; p < n_; ++p)
+      if (shared_[p]) {
+        dm[p] = 0;
+        dw[p] = 0;
+        for (int d = 0; d < D; ++d) dp[p * D + d] = 0;
+      }
+    for (const Block& blk : blocks_)
+      for (const Spill& e : blk.spill) {
+        dm[e.p] += e.m;
+        dw[e.p] += e.w;
+        for (int d = 0; d < D; ++d) dp[e.p * D + d] += e.mv[static_cast<std::size_t>(d)];
+      }
     return failed;
+  }
+
+  /// Slices of the particles per thread (slice_first_) and the particles that get terms
+  /// from more than one slice (shared_), for `threads` threads. Cached per geometry.
+  void mark_shared(int threads) {
+    const auto nt = static_cast<std::size_t>(threads);
+    if (shared_threads_ == threads && shared_.size() == n_) return;
+    slice_first_.resize(nt + 1);
+    for (std::size_t t = 0; t <= nt; ++t) slice_first_[t] = n_ * t / nt;
+    shared_.assign(n_, 0);
+    // Each thread marks the j of its pairs beyond its slice; two threads may mark the same
+    // particle (2D, 3D), hence the atomic store.
+#pragma omp parallel num_threads(threads) if (threads > 1)
+    {
+      const auto t = static_cast<std::size_t>(omp_get_thread_num());
+      const std::size_t p1 = slice_first_[t + 1];
+      for (std::size_t k = ifirst_[slice_first_[t]]; k < ifirst_[p1]; ++k) {
+        const std::size_t j = pairs_.j[k];
+        if (j >= p1 && j < n_) {
+#pragma omp atomic write
+          shared_[j] = 1;
+        }
+      }
+    }
+    shared_threads_ = threads;
   }
 
   /// Left (i) and right (j) states reconstructed to the pair midpoint, normal velocities,
   /// and the interface velocity s = v0_ij . n, for pairs [k0, k1).
   template <Limiter L>
   void fill_batch(std::size_t k0, std::size_t k1, Block& blk) const {
+    // Local restrict pointers: the block's stores cannot alias the particle data, so the
+    // loads need not be repeated after each store.
+    const std::uint32_t* __restrict pi = pairs_.i.data();
+    const std::uint32_t* __restrict pj = pairs_.j.data();
+    const Real* __restrict nrm = pairs_.dx.data();
+    const Real* __restrict dist = pairs_.r.data();
+    const Real* __restrict rho = prho_.data();
+    const Real* __restrict vel = pv_.data();
+    const Real* __restrict vel0 = pv0_.data();
+    const Real* __restrict grho = grho_.data();
+    const Real* __restrict gvel = gvel_.data();
+    Real* __restrict rl = blk.rl.data();
+    Real* __restrict rr = blk.rr.data();
+    Real* __restrict ul = blk.ul.data();
+    Real* __restrict ur = blk.ur.data();
+    Real* __restrict sv = blk.s.data();
+    Real* __restrict vl = blk.vl.data();
+    Real* __restrict vr = blk.vr.data();
     for (std::size_t k = k0; k < k1; ++k) {
-      const std::size_t i = pairs_.i[k], j = pairs_.j[k], o = k - k0;
-      const Eigen::Map<const V> n(&pairs_.dx[k * D]);
-      const Eigen::Map<const V> vi(&pv_[i * D]), vj(&pv_[j * D]);
-      Real rho_l = prho_[i], rho_r = prho_[j];
+      const std::size_t i = pi[k], j = pj[k], o = k - k0;
+      const Eigen::Map<const V> n(nrm + k * D);
+      const Eigen::Map<const V> vi(vel + i * D), vj(vel + j * D);
+      Real rho_l = rho[i], rho_r = rho[j];
       V v_l = vi, v_r = vj;
       if constexpr (L != Limiter::none) {
-        const V dxv = pairs_.r[k] * n;
+        const V dxv = dist[k] * n;
         const Real drho = rho_r - rho_l;
-        rho_l += 0.5 * lim<L>(Eigen::Map<const V>(&grho_[i * D]).dot(dxv), drho);
-        rho_r -= 0.5 * lim<L>(Eigen::Map<const V>(&grho_[j * D]).dot(dxv), drho);
-        const Eigen::Map<const M> gi(&gvel_[i * D * D]), gj(&gvel_[j * D * D]);
+        rho_l += 0.5 * lim<L>(Eigen::Map<const V>(grho + i * D).dot(dxv), drho);
+        rho_r -= 0.5 * lim<L>(Eigen::Map<const V>(grho + j * D).dot(dxv), drho);
+        const Eigen::Map<const M> gi(gvel + i * D * D), gj(gvel + j * D * D);
         const V ai = gi * dxv, aj = gj * dxv;
         for (int a = 0; a < D; ++a) {
           const Real dva = vj[a] - vi[a];
@@ -1027,14 +1109,14 @@ class SphAle final : public Domain, public ParticleCoupling {
           v_r[a] -= 0.5 * lim<L>(aj[a], dva);
         }
       }
-      blk.rl[o] = rho_l;
-      blk.rr[o] = rho_r;
-      blk.ul[o] = v_l.dot(n);
-      blk.ur[o] = v_r.dot(n);
-      blk.s[o] = 0.5 * (Eigen::Map<const V>(&pv0_[i * D]) + Eigen::Map<const V>(&pv0_[j * D])).dot(n);
+      rl[o] = rho_l;
+      rr[o] = rho_r;
+      ul[o] = v_l.dot(n);
+      ur[o] = v_r.dot(n);
+      sv[o] = 0.5 * (Eigen::Map<const V>(vel0 + i * D) + Eigen::Map<const V>(vel0 + j * D)).dot(n);
       if constexpr (D > 1) {
-        vec(&blk.vl[o * D]) = v_l;
-        vec(&blk.vr[o * D]) = v_r;
+        Eigen::Map<V>(vl + o * D) = v_l;
+        Eigen::Map<V>(vr + o * D) = v_r;
       }
     }
   }
@@ -1043,13 +1125,46 @@ class SphAle final : public Domain, public ParticleCoupling {
   /// (v0_j - v0_i) . gradW_ij; dx_i/dt = v0_i; gravity m_i g. With renormalisation
   /// gradW_ij -> (L_i + L_j)/2 gradW_ij (antisymmetric, so still conservative); the
   /// Riemann flux acts along n, so only the component n . gradW enters the fluxes.
-  /// Per pair, once for both particles: the mass term 2 (n . gradW) F_m (fm_), the ALE
-  /// volume term (v0_j - v0_i) . gradW (tv_) and the momentum flux vector (fp_).
-  template <bool Renorm>
-  void pair_terms(std::size_t k0, std::size_t k1, const Block& blk) {
+  /// Per pair, once for both particles: the mass term 2 (n . gradW) F_m, the ALE volume
+  /// term (v0_j - v0_i) . gradW and the momentum flux vector, added to i with weight
+  /// w_i vol_j and to j with w_j vol_i (into dm, dw, dp, or the thread's spill list for
+  /// shared particles: pair_fluxes()).
+  ///
+  /// Particle i's own terms are summed in registers over its run of pairs (the list is
+  /// sorted by i; the j terms it receives come from pairs before its run), from the
+  /// value already in dm/dw/dp: the same additions in the same order as one at a time.
+  template <bool Renorm, bool Difference>
+  void scatter(std::size_t k0, std::size_t k1, Block& blk, Real* dm, Real* dw, Real* dp) const {
     const std::size_t n_solid = n_ + ghosts_.size();
+    const Real* w = state_.data() + ow();
+    constexpr std::size_t none = std::numeric_limits<std::size_t>::max();
+    std::size_t cur = none;  // particle i of the current run, its sums unless shared
+    bool cur_shared = false;
+    Real sm = 0, sw = 0;
+    V sp = V::Zero();
+    const auto flush = [&] {
+      if (cur == none || cur_shared) return;
+      dm[cur] = sm;
+      dw[cur] = sw;
+      vec(dp + cur * D) = sp;
+    };
+    const auto spill = [&](std::size_t q, Real m_q, Real w_q, const V& p_q) {
+      Spill e{static_cast<std::uint32_t>(q), m_q, w_q, {}};
+      for (int d = 0; d < D; ++d) e.mv[static_cast<std::size_t>(d)] = p_q[d];
+      blk.spill.push_back(e);
+    };
     for (std::size_t k = k0; k < k1; ++k) {
       const std::size_t i = pairs_.i[k], j = pairs_.j[k], o = k - k0;
+      if (i != cur) {
+        flush();
+        cur = i;
+        cur_shared = shared_[i] != 0;
+        if (!cur_shared) {
+          sm = dm[i];
+          sw = dw[i];
+          sp = Eigen::Map<const V>(dp + i * D);
+        }
+      }
       const Eigen::Map<const V> n(&pairs_.dx[k * D]);
       V gw = g_[k] * n;
       Real gn = g_[k];
@@ -1067,51 +1182,46 @@ class SphAle final : public Domain, public ParticleCoupling {
         const V vt = up - up.dot(n) * n;
         fp += (2.0 * gn * mf) * vt;
       }
-      fm_[k] = 2.0 * gn * mf;
-      tv_[k] = (Eigen::Map<const V>(&pv0_[j * D]) - Eigen::Map<const V>(&pv0_[i * D])).dot(gw);
-      vec(&fp_[k * D]) = fp;
-      if (!gn2_.empty()) gn2_[k] = 2.0 * gn;
+      const Real fm = 2.0 * gn * mf;
+      const Real tv = (Eigen::Map<const V>(&pv0_[j * D]) - Eigen::Map<const V>(&pv0_[i * D])).dot(gw);
+      // The momentum flux as particle q sees it: with p_E - p_q where q is touched.
+      const auto flux = [&](std::size_t q) -> V {
+        if constexpr (Difference) return fp - ((2.0 * gn) * pown_[q]) * n;
+        return fp;
+      };
+      // i subtracts the fluxes, j adds them; the ALE term enters both with +. A spilled
+      // term is stored negated for i (negation is exact: adding it equals subtracting).
+      const Real a_i = w[i] * pvol_[j];
+      if (cur_shared) {
+        spill(i, -(a_i * fm), a_i * tv, V(-(a_i * flux(i))));
+      } else {
+        sm -= a_i * fm;
+        sw += a_i * tv;
+        sp -= a_i * flux(i);
+      }
+      if (j >= n_) continue;
+      const Real a_j = w[j] * pvol_[i];
+      if (shared_[j]) {
+        spill(j, a_j * fm, a_j * tv, V(a_j * flux(j)));
+      } else {
+        dm[j] += a_j * fm;
+        dw[j] += a_j * tv;
+        vec(dp + j * D) += a_j * flux(j);
+      }
     }
+    flush();
   }
 
-  /// Per particle, its pair terms in list order (index_pairs()): the sums of a serial
-  /// scatter loop over the pairs, for any number of threads.
-  void accumulate(std::span<Real> dudt) const {
+  /// dx/dt = v0 and gravity, after the pair sums.
+  void finish_rhs(std::span<Real> dudt) const {
     Real* dx = dudt.data();
-    Real* dw = dudt.data() + ow();
-    Real* dm = dudt.data() + om();
     Real* dp = dudt.data() + op();
-    const Real* w = state_.data() + ow();
     const Real* m = state_.data() + om();
-    const bool difference = !gn2_.empty();  // see mark_touched()
 #pragma omp parallel for schedule(static) if (n_ > parallel_min)
     for (std::size_t p = 0; p < n_; ++p) {
-      Real sm = 0, sw = 0;
-      V sp = V::Zero();
-      // The pair's momentum flux as particle p sees it: with p_E - p_p where p is touched.
-      auto flux = [&](std::size_t k) -> V {
-        const Eigen::Map<const V> fp(&fp_[k * D]);
-        if (!difference) return fp;
-        return fp - (gn2_[k] * pown_[p]) * Eigen::Map<const V>(&pairs_.dx[k * D]);
-      };
-      for (std::size_t q = jfirst_[p]; q < jfirst_[p + 1]; ++q) {
-        const std::size_t k = jpairs_[q];
-        const Real a = w[p] * pvol_[pairs_.i[k]];
-        sm += a * fm_[k];
-        sw += a * tv_[k];
-        sp += a * flux(k);
-      }
-      for (std::size_t k = ifirst_[p]; k < ifirst_[p + 1]; ++k) {
-        const Real a = w[p] * pvol_[pairs_.j[k]];
-        sm -= a * fm_[k];
-        sw += a * tv_[k];
-        sp -= a * flux(k);
-      }
       for (int d = 0; d < D; ++d) dx[p * D + d] = pv0_[p * D + d];
-      dm[p] = sm;
-      dw[p] = sw;
+      Eigen::Map<V> sp(dp + p * D);
       sp += m[p] * gravity_;
-      vec(dp + p * D) = sp;
     }
   }
 
@@ -1149,8 +1259,9 @@ class SphAle final : public Domain, public ParticleCoupling {
   std::vector<std::uint32_t> ifirst_, jfirst_;  // see index_pairs()
   std::vector<std::uint32_t> jpairs_;
   std::vector<std::size_t> slice_start_;  // filter_candidates(): output offset per thread
-  std::vector<Real> fm_, tv_, fp_;  // pair terms, see pair_terms()
-  std::vector<Real> gn2_;           // 2 gn per pair, with an overlap only
+  std::vector<std::size_t> slice_first_;  // pair_fluxes(): first particle per thread
+  std::vector<char> shared_;               // pair_fluxes(): terms from several threads
+  int shared_threads_ = 0;                 // thread count shared_ was marked for
   std::vector<Block> blocks_;        // one per thread
 
   Overlap overlap_;
