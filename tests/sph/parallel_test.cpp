@@ -76,8 +76,8 @@ TEST_F(ParallelRun, SphShockTubeWithoutMusclIsIdenticalOnTwoThreads) {
                                                        {"domains.sph.renormalise", "false"}});
 }
 
-TEST_F(ParallelRun, Sph2dChannelIsIdenticalOnTwoThreads) {
-  const char* scene = R"(
+/// A 2D channel with walls, 1000 x 16 particles (16,000: above the serial cut-off).
+const char* const channel_scene = R"(
 [run]
 dimension = 2
 end_time = 1.5e-6
@@ -103,40 +103,14 @@ transport = "lagrangian"
 limiter = "minmod"
 renormalise = true
 )";
-  expect_identical(scene, {});
-}
 
-// Three slices of a 2D lattice stored row by row: a particle near a slice boundary gets
-// pair terms from its own and from the earlier slices' threads (the shared particles of
-// the SPH right-hand side), whose sums must still come out in list order.
+TEST_F(ParallelRun, Sph2dChannelIsIdenticalOnTwoThreads) { expect_identical(channel_scene, {}); }
+
+// Three slices of a 2D lattice: a particle near a slice boundary gets pair terms from its
+// own and from the earlier slices' threads (the shared particles of the SPH right-hand
+// side), whose sums must still come out in list order.
 TEST_F(ParallelRun, Sph2dChannelIsIdenticalOnThreeThreads) {
-  const char* scene = R"(
-[run]
-dimension = 2
-end_time = 1.0e-6
-cfl = 0.4
-integrator = "ssp-rk2"
-[geometry]
-lower = [0.0, 0.0]
-upper = [1.0, 0.016]
-[boundary]
-xmin = "transmissive"
-xmax = "transmissive"
-ymin = "wall"
-ymax = "wall"
-[initial]
-type = "riemann"
-x0 = 0.5
-left = { rho = 1100.0, u = 5.0 }
-right = { rho = 1000.0, u = 0.0 }
-[domains.sph]
-solver = "sph-ale"
-particles = 1000
-transport = "lagrangian"
-limiter = "minmod"
-renormalise = true
-)";
-  expect_identical(scene, {}, 3);
+  expect_identical(channel_scene, {{"run.end_time", "1e-6"}}, 3);
 }
 
 TEST_F(ParallelRun, FvShockTubeWithMusclIsIdenticalOnTwoThreads) {
