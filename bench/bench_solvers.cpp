@@ -17,9 +17,10 @@
 //   neighbours/search-1d   the solver's NeighbourSearch<1> alone on a jittered lattice
 //   fv/step, fv/rhs        the same for finite volumes: cell-steps/s
 //   */step-omp    the 1e5 step with omp_set_num_threads(1) and (2), wall time
+//   sph/rhs-omp, sph/geometry-omp   the two parts of that step on 1 and 2 threads
 //   coupled/run   Simulation::run of the coupled scene: time per step, coupling fraction
 //
-// Every benchmark except */step-omp runs with one OpenMP thread (rates per core).
+// Every benchmark except the *-omp ones runs with one OpenMP thread (rates per core).
 #include <benchmark/benchmark.h>
 #include <fmt/format.h>
 #include <omp.h>
@@ -108,8 +109,8 @@ void step_benchmark(benchmark::State& state, const char* scene, std::vector<Over
   });
 }
 
-void sph_rhs_benchmark(benchmark::State& state, std::int64_t n) {
-  omp_set_num_threads(1);
+void sph_rhs_benchmark(benchmark::State& state, std::int64_t n, int threads = 1) {
+  omp_set_num_threads(threads);
   guarded(state, [&] {
     Stepper& s = cached_stepper(sph_scene, sph_size(n));
     pelton::Domain& d = s.domain();
@@ -125,10 +126,11 @@ void sph_rhs_benchmark(benchmark::State& state, std::int64_t n) {
     rate(state, "particles/s", static_cast<double>(d.points()));
     state.counters["pairs"] = static_cast<double>(pairs);
   });
+  omp_set_num_threads(1);
 }
 
-void sph_geometry_benchmark(benchmark::State& state, std::int64_t n) {
-  omp_set_num_threads(1);
+void sph_geometry_benchmark(benchmark::State& state, std::int64_t n, int threads = 1) {
+  omp_set_num_threads(threads);
   guarded(state, [&] {
     Stepper& s = cached_stepper(sph_scene, sph_size(n));
     pelton::Domain& d = s.domain();
@@ -140,6 +142,7 @@ void sph_geometry_benchmark(benchmark::State& state, std::int64_t n) {
     rate(state, "particles/s", static_cast<double>(d.points()));
     rate(state, "pairs/s", static_cast<double>(pairs));
   });
+  omp_set_num_threads(1);
 }
 
 void fv_rhs_benchmark(benchmark::State& state, std::int64_t n) {
@@ -233,10 +236,18 @@ void register_all() {
         ->Arg(n)->ArgName("particles")->Unit(kMillisecond);
     benchmark::RegisterBenchmark("sph/geometry", [n](benchmark::State& st) { sph_geometry_benchmark(st, n); })
         ->Arg(n)->ArgName("particles")->Unit(kMillisecond);
-    if (n == 100000)
+    if (n == 100000) {
       benchmark::RegisterBenchmark("sph/step-omp", [n](benchmark::State& st) {
         omp_step_benchmark(st, sph_scene, sph_size(n), "particles");
       })->Args({n, 1})->Args({n, 2})->ArgNames({"particles", "threads"})->UseRealTime()->Unit(kMillisecond);
+      // The step's two parts on 1 and 2 threads: which one limits the speed-up.
+      benchmark::RegisterBenchmark("sph/rhs-omp", [n](benchmark::State& st) {
+        sph_rhs_benchmark(st, n, static_cast<int>(st.range(1)));
+      })->Args({n, 1})->Args({n, 2})->ArgNames({"particles", "threads"})->UseRealTime()->Unit(kMillisecond);
+      benchmark::RegisterBenchmark("sph/geometry-omp", [n](benchmark::State& st) {
+        sph_geometry_benchmark(st, n, static_cast<int>(st.range(1)));
+      })->Args({n, 1})->Args({n, 2})->ArgNames({"particles", "threads"})->UseRealTime()->Unit(kMillisecond);
+    }
   }
   benchmark::RegisterBenchmark("neighbours/search-1d", neighbour_benchmark)
       ->Arg(10000)->Arg(100000)->Arg(1000000)->ArgName("points")->Unit(kMillisecond);
@@ -288,7 +299,8 @@ void summary(const pelton::bench::CollectingReporter& rep) {
   scaling("SPH-ALE step scaling", "sph/step", "particles", "particle_steps/s");
   scaling("FV step scaling", "fv/step", "cells", "cell_steps/s");
 
-  for (const char* family : {"sph/step-omp/particles:100000", "fv/step-omp/cells:100000"}) {
+  for (const char* family : {"sph/step-omp/particles:100000", "sph/rhs-omp/particles:100000",
+                             "sph/geometry-omp/particles:100000", "fv/step-omp/cells:100000"}) {
     const auto* one = rep.find(fmt::format("{}/threads:1/real_time", family));
     const auto* two = rep.find(fmt::format("{}/threads:2/real_time", family));
     if (one && two && two->real_s > 0)

@@ -372,7 +372,12 @@ class SphAle final : public Domain, public ParticleCoupling {
          capacity_bytes(candidates_.i, candidates_.j, candidates_.dx, candidates_.r, x_ref_),
          "skin = " + short_number(set_.skin) + " (reused until a particle moves skin R / 2)"},
         {"pairs (i, j, normal, r), kernel gradients, pair index",
-         capacity_bytes(pairs_.i, pairs_.j, pairs_.dx, pairs_.r, g_, ifirst_, jfirst_, jpairs_), "always"},
+         capacity_bytes(pairs_.i, pairs_.j, pairs_.dx, pairs_.r, g_, ifirst_, jfirst_, jpairs_) + [this] {
+           std::size_t b = 0;
+           for (const auto& f : jfill_) b += capacity_bytes(f);
+           return b;
+         }(),
+         "always"},
         {"per-thread particle slices, shared-particle marks", capacity_bytes(slice_first_, shared_), "always"},
         at_first_step({"MUSCL gradients of rho and v", capacity_bytes(grho_, gvel_),
                        muscl ? "limiter = " + std::string(limiter_names[static_cast<int>(set_.limiter)]) + " (MUSCL)"
@@ -670,6 +675,11 @@ class SphAle final : public Domain, public ParticleCoupling {
   /// order. Sums over a particle's pairs then run in the order of a serial scatter loop
   /// over the list (pairs with p as j have i < p, so they come first), whatever the
   /// number of threads: the results do not depend on it.
+  ///
+  /// jfirst_/jpairs_ are the transpose of the list, built by the owners: each thread
+  /// takes a slice of the particles and scans, in list order, the pairs that can have a
+  /// j in it (i >= its first particle minus the largest j - i). It counts and then files
+  /// them itself: no atomics and no sort, and list order by construction.
   void index_pairs() {
     const std::size_t npair = pairs_.size();
     const bool par = npair > parallel_min;
@@ -677,50 +687,45 @@ class SphAle final : public Domain, public ParticleCoupling {
     jfirst_.assign(n_ + 1, 0);
     // ifirst_: where each particle's run of the sorted list starts (particles without
     // pairs get the start of the next run). Each k fills a disjoint range.
-#pragma omp parallel for schedule(static) if (par)
+    std::size_t reach = 0;
+#pragma omp parallel for schedule(static) reduction(max : reach) if (par)
     for (std::size_t k = 0; k <= npair; ++k) {
       const std::size_t lo = k == 0 ? 0 : pairs_.i[k - 1] + 1;
       const std::size_t hi = k == npair ? n_ : pairs_.i[k];
       for (std::size_t p = lo; p <= hi; ++p) ifirst_[p] = static_cast<std::uint32_t>(k);
+      if (k < npair && pairs_.j[k] < n_) reach = std::max<std::size_t>(reach, pairs_.j[k] - pairs_.i[k]);
     }
-    // jfirst_ by counting, jpairs_ in pair order. On several threads: integer atomics (the
-    // counts do not depend on the order), then each list sorted into pair order: the same
-    // index as the serial pass, which avoids the atomics' cost on one thread.
-    const bool threads = par && omp_get_max_threads() > 1;
-#pragma omp parallel for schedule(static) if (threads)
-    for (std::size_t k = 0; k < npair; ++k)
-      if (pairs_.j[k] < n_) {
-        if (threads) {
-#pragma omp atomic
-          ++jfirst_[pairs_.j[k] + 1];
-        } else {
-          ++jfirst_[pairs_.j[k] + 1];
-        }
+    const int threads = par ? omp_get_max_threads() : 1;
+    const auto nt = static_cast<std::size_t>(threads);
+    slice_total_.assign(nt, 0);
+    jfill_.resize(nt);
+#pragma omp parallel num_threads(threads) if (threads > 1)
+    {
+      const auto t = static_cast<std::size_t>(omp_get_thread_num());
+      const std::size_t p0 = n_ * t / nt, p1 = n_ * (t + 1) / nt;
+      const std::size_t kb = ifirst_[p0 > reach ? p0 - reach : 0], ke = ifirst_[p1];
+      for (std::size_t k = kb; k < ke; ++k) {
+        const std::size_t j = pairs_.j[k];
+        if (j >= p0 && j < p1) ++jfirst_[j + 1];
       }
-    for (std::size_t p = 0; p < n_; ++p) jfirst_[p + 1] += jfirst_[p];
-    jpairs_.resize(jfirst_[n_]);
-    // jfirst_[p] serves as p's cursor, ending at p + 1's start; then shifted back.
-#pragma omp parallel for schedule(static) if (threads)
-    for (std::size_t k = 0; k < npair; ++k)
-      if (pairs_.j[k] < n_) {
-        std::uint32_t slot;
-        if (threads) {
-#pragma omp atomic capture
-          slot = jfirst_[pairs_.j[k]]++;
-        } else {
-          slot = jfirst_[pairs_.j[k]]++;
-        }
-        jpairs_[slot] = static_cast<std::uint32_t>(k);
+      for (std::size_t p = p0 + 1; p < p1; ++p) jfirst_[p + 1] += jfirst_[p];  // prefix within
+      slice_total_[t] = p1 > p0 ? jfirst_[p1] : 0;
+#pragma omp barrier
+      std::uint32_t offset = 0;
+      for (std::size_t u = 0; u < t; ++u) offset += slice_total_[u];
+      for (std::size_t p = p0 + 1; p <= p1; ++p) jfirst_[p] += offset;
+#pragma omp barrier
+#pragma omp single
+      jpairs_.resize(jfirst_[n_]);
+      // (implicit barrier)
+      std::vector<std::uint32_t>& fill = jfill_[t];
+      fill.assign(p1 - p0, 0);
+      for (std::size_t k = kb; k < ke; ++k) {
+        const std::size_t j = pairs_.j[k];
+        if (j >= p0 && j < p1) jpairs_[jfirst_[j] + fill[j - p0]++] = static_cast<std::uint32_t>(k);
       }
-    for (std::size_t p = n_; p > 0; --p) jfirst_[p] = jfirst_[p - 1];
-    jfirst_[0] = 0;
-    if (!threads) return;  // filled in pair order already
-#pragma omp parallel for schedule(static)
-    for (std::size_t p = 0; p < n_; ++p)
-      std::sort(jpairs_.begin() + static_cast<std::ptrdiff_t>(jfirst_[p]),
-                jpairs_.begin() + static_cast<std::ptrdiff_t>(jfirst_[p + 1]));
+    }
   }
-
 
   /// Pairs of the candidate list closer than R at the current positions (minimum image),
   /// in candidate order. Each thread filters a contiguous slice of the candidates: it
@@ -1258,6 +1263,8 @@ class SphAle final : public Domain, public ParticleCoupling {
   std::vector<Real> g_;
   std::vector<std::uint32_t> ifirst_, jfirst_;  // see index_pairs()
   std::vector<std::uint32_t> jpairs_;
+  std::vector<std::uint32_t> slice_total_;             // index_pairs(): j entries per slice
+  std::vector<std::vector<std::uint32_t>> jfill_;      // index_pairs(): per-thread cursors
   std::vector<std::size_t> slice_start_;  // filter_candidates(): output offset per thread
   std::vector<std::size_t> slice_first_;  // pair_fluxes(): first particle per thread
   std::vector<char> shared_;               // pair_fluxes(): terms from several threads
