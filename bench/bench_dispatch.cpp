@@ -8,8 +8,9 @@
 // C2 (NUMERICS.md section 7). The inline references repeat the formulas operation for
 // operation, so the outputs must agree bit for bit; each benchmark checks that before
 // timing. The summary prints plugin time / inline time (target: <= 1.05).
-// `riemann/linearized/inline-intpow` is not part of the comparison: it measures how much
-// of a linearised solve is std::pow (see docs/performance.md).
+// The linearized plugin has a vectorised batch (riemann/linearized/linearized.hpp) that
+// the one-interface-at-a-time inline loop does not: its ratio measures that, not
+// dispatch; HLL's ratio is the dispatch measure.
 #include <benchmark/benchmark.h>
 #include <fmt/format.h>
 
@@ -59,33 +60,6 @@ inline Flux linearized_flux(const Tait& eos, Real rho_l, Real u_l, Real rho_r, R
   }
   if (!(p_e > -eos.B())) return {0.0, -eos.B(), false};
   const Real rho_e = eos.density_near(p_e, pelton::Tait::density_taylor(eos.gamma, rho_l, p_l, c_l, p_e));
-  const Real m = rho_e * (u_e - s);
-  return {m, m * u_e + p_e, true};
-}
-
-/// Not a reference: the same solver with the EOS powers of gamma = 7 written as products
-/// ((rho/rho0)^7 and c0 (rho/rho0)^3), leaving only rho(p_E) to std::pow. It shows what
-/// the std::pow calls of the Tait EOS cost (docs/performance.md, hot spots).
-inline Flux linearized_flux_intpow(const Tait& eos, Real rho_l, Real u_l, Real rho_r, Real u_r, Real s) {
-  const Real inv_rho0 = 1.0 / eos.rho0, b = eos.B();
-  const Real xl = rho_l * inv_rho0, xr = rho_r * inv_rho0;
-  const Real xl3 = xl * xl * xl, xr3 = xr * xr * xr;
-  const Real p_l = b * (xl3 * xl3 * xl - 1.0), p_r = b * (xr3 * xr3 * xr - 1.0);
-  const Real c_l = eos.c0 * xl3, c_r = eos.c0 * xr3;
-  const Real du = u_r - u_l;
-  const Real z = 0.25 * (rho_l + rho_r) * (c_l + c_r);
-  const Real u_e = 0.5 * (u_l + u_r) - (p_r - p_l) / (2.0 * z);
-  const Real p_e = 0.5 * (p_l + p_r) - 0.5 * z * du;
-  if (s < u_l - c_l) {
-    const Real m = rho_l * (u_l - s);
-    return {m, m * u_l + p_l, true};
-  }
-  if (s > u_r + c_r) {
-    const Real m = rho_r * (u_r - s);
-    return {m, m * u_r + p_r, true};
-  }
-  if (!(p_e > -b)) return {0.0, -b, false};
-  const Real rho_e = eos.density(p_e);
   const Real m = rho_e * (u_e - s);
   return {m, m * u_e + p_e, true};
 }
@@ -231,41 +205,6 @@ void riemann_benchmark(benchmark::State& state, const std::string& name, InlineS
       benchmark::Counter(static_cast<double>(n) * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
 
-/// The integer-power variant of `linearized` (gamma = 7 only), inline, against the
-/// plugin's fluxes within round-off.
-void intpow_benchmark(benchmark::State& state) {
-  const auto n = static_cast<std::size_t>(state.range(0));
-  auto solver = make_component<pelton::RiemannSolver>("linearized");
-  if (solver->eos().gamma != 7.0) {
-    state.SkipWithError("the integer-power variant needs gamma = 7");
-    return;
-  }
-  RiemannInput in = riemann_input(n);
-  RiemannInput ref = in;
-  pelton::RiemannBatch b = in.batch(), rb = ref.batch();
-  (void)solver->solve(rb);
-  const Tait eos = solver->eos();
-  (void)solve_inline<linearized_flux_intpow>(eos, b);
-  double worst = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    const double scale_m = std::max(1.0, std::abs(ref.mass[i]) + 1000.0 * std::abs(ref.u_l[i]) + 1000.0 * std::abs(ref.u_r[i]));
-    const double scale_p = std::max(1.0, std::abs(ref.momentum[i]) + eos.B() * 0.1);
-    worst = std::max({worst, std::abs(in.mass[i] - ref.mass[i]) / scale_m, std::abs(in.momentum[i] - ref.momentum[i]) / scale_p});
-  }
-  if (!(worst < 1e-11)) {
-    state.SkipWithError(fmt::format("integer-power fluxes differ by {:.3g} (relative)", worst).c_str());
-    return;
-  }
-  for (auto _ : state) {
-    const std::size_t f = solve_inline<linearized_flux_intpow>(eos, b);
-    benchmark::DoNotOptimize(f);
-    benchmark::ClobberMemory();
-  }
-  state.counters["interfaces/s"] =
-      benchmark::Counter(static_cast<double>(n) * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
-  state.counters["max_rel_diff"] = worst;
-}
-
 void kernel_benchmark(benchmark::State& state, bool through_plugin) {
   const auto n = static_cast<std::size_t>(state.range(0));
   auto kernel = make_component<pelton::Kernel>("wendland-c2");
@@ -312,11 +251,6 @@ void register_all() {
       for (auto n : sizes) b->Arg(n);
       b->ArgName("n");
     }
-  }
-  {
-    auto* b = benchmark::RegisterBenchmark("riemann/linearized/inline-intpow", intpow_benchmark);
-    for (auto n : sizes) b->Arg(n);
-    b->ArgName("n");
   }
   for (const bool plugin : {true, false}) {
     const std::string bname = fmt::format("kernel/wendland-c2/{}", plugin ? "plugin" : "inline");

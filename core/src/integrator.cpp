@@ -4,7 +4,11 @@
 // the CFL bound (positivity of rho and w) the scheme keeps too.
 #include "pelton/integrator.hpp"
 
+#include <omp.h>
+
 #include <algorithm>
+
+#include "pelton/parallel.hpp"
 
 namespace pelton {
 
@@ -43,7 +47,7 @@ std::optional<StepFailure> Integrator::step(std::span<Domain* const> domains,
   k_.resize(nd);
   for (std::size_t d = 0; d < nd; ++d) {
     const auto u = domains[d]->state();
-    u0_[d].assign(u.begin(), u.end());
+    assign_parallel(u0_[d], u);
     k_[d].resize(u.size());
   }
   const auto all = stages_of(scheme_);
@@ -63,6 +67,8 @@ std::optional<StepFailure> Integrator::step(std::span<Domain* const> domains,
       Real* up = u.data();
       const std::size_t n = u.size();
       const Real a = st.a, b = st.b;
+      // Element by element: the same result on any number of threads.
+#pragma omp parallel for schedule(static) if (n > (1U << 16U) && omp_get_max_threads() > 1)
       for (std::size_t i = 0; i < n; ++i) up[i] = a * u0[i] + b * (up[i] + dt * k[i]);
       domains[d]->state_changed(t_after);
     }

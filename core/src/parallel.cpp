@@ -10,6 +10,7 @@
 // loaded: a libgomp that came in with a plugin would be unloaded by the plugin's dlclose
 // under its idle worker threads, which then crash. Referencing OpenMP here makes libgomp
 // a dependency of libpelton_core (the linker drops unused libraries).
+#include <algorithm>
 #include <cstdlib>
 
 #include "pelton/parallel.hpp"
@@ -17,6 +18,17 @@
 namespace pelton {
 
 int max_threads() { return omp_get_max_threads(); }
+
+void assign_parallel(std::vector<Real>& dst, std::span<const Real> src) {
+  dst.resize(src.size());
+  constexpr std::size_t serial_below = 1U << 16U;
+#pragma omp parallel if (src.size() > serial_below && omp_get_max_threads() > 1)
+  {
+    const auto [a, b] = thread_slice(src.size());
+    std::copy(src.begin() + static_cast<std::ptrdiff_t>(a), src.begin() + static_cast<std::ptrdiff_t>(b),
+              dst.begin() + static_cast<std::ptrdiff_t>(a));
+  }
+}
 
 namespace {
 

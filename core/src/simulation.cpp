@@ -12,6 +12,7 @@
 
 #include "pelton/log.hpp"
 #include "pelton/output.hpp"
+#include "pelton/parallel.hpp"
 #include "pelton/version.hpp"
 
 namespace pelton {
@@ -250,8 +251,7 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
   Real t_good = 0;
   auto save_good = [&] {
     for (std::size_t k = 0; k < ptrs.size(); ++k) {
-      const auto u = ptrs[k]->state();
-      last_good[k].assign(u.begin(), u.end());
+      assign_parallel(last_good[k], ptrs[k]->state());
     }
     t_good = t;
   };

@@ -5,7 +5,9 @@
 
 #include <algorithm>
 #include <cstddef>
+#include <span>
 #include <utility>
+#include <vector>
 
 #include "pelton/riemann.hpp"
 
@@ -13,6 +15,10 @@ namespace pelton {
 
 /// Threads a parallel region would use now (OMP_NUM_THREADS, omp_set_num_threads()).
 int max_threads();
+
+/// dst = src, in one slice per thread for long vectors (the run loop's copies of whole
+/// states: a serial memcpy there caps the speed-up of a step). The same bytes either way.
+void assign_parallel(std::vector<Real>& dst, std::span<const Real> src);
 
 /// Contiguous share [first, last) of n items for the calling thread of a parallel region.
 [[nodiscard]] inline std::pair<std::size_t, std::size_t> thread_slice(std::size_t n) {
