@@ -12,7 +12,10 @@
 // values already computed, combine conditions with & and |), and -fno-trapping-math on
 // the target (pelton_add_plugin(... SIMD)): otherwise GCC does not speculate the
 // floating-point operations it sank into a branch. Pelton never unmasks FP traps.
-#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__)) && !defined(PELTON_NO_SIMD_CLONES)
+//
+// GCC only: Clang (14, the fuzzer's compiler) rejects target_clones on function
+// templates; there the loops vectorise for the baseline only.
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && !defined(PELTON_NO_SIMD_CLONES)
 #define PELTON_SIMD_CLONES __attribute__((target_clones("avx2", "default")))
 #else
 #define PELTON_SIMD_CLONES
