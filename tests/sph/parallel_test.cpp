@@ -40,10 +40,24 @@ class ParallelRun : public ::testing::Test {
     return o;
   }
 
+  /// The run from inside an outer parallel region: nested regions get one thread each
+  /// (OpenMP's default of one active level) while omp_get_max_threads() still says
+  /// `threads`, so the solver's slices outnumber its team.
+  Outcome run_nested(const std::string& text, const std::vector<pelton::Override>& sets, int threads) {
+    Outcome o;
+#pragma omp parallel num_threads(2)
+    {
+#pragma omp single
+      o = run(text, sets, threads);
+    }
+    return o;
+  }
+
   /// Serial and `threads`-thread runs agree exactly in every sampled field.
-  void expect_identical(const std::string& text, const std::vector<pelton::Override>& sets, int threads = 2) {
+  void expect_identical(const std::string& text, const std::vector<pelton::Override>& sets, int threads = 2,
+                        bool nested = false) {
     const Outcome a = run(text, sets, 1);
-    const Outcome b = run(text, sets, threads);
+    const Outcome b = nested ? run_nested(text, sets, threads) : run(text, sets, threads);
     EXPECT_EQ(a.result.exit_code, 0);
     ASSERT_EQ(a.result.steps, b.result.steps);
     ASSERT_GT(a.result.steps, 1);
@@ -67,6 +81,12 @@ class ParallelRun : public ::testing::Test {
 TEST_F(ParallelRun, SphShockTubeWithMusclAndRenormalisationIsIdenticalOnTwoThreads) {
   expect_identical("shock_tube_sph.toml",
                    {{"domains.sph.particles", "20000"}, {"run.end_time", "3e-7"}});
+}
+
+TEST_F(ParallelRun, SphShockTubeRunInsideAnOuterParallelRegionIsIdentical) {
+  ASSERT_EQ(omp_get_max_active_levels(), 1) << "the test needs nested regions to get one thread";
+  expect_identical("shock_tube_sph.toml", {{"domains.sph.particles", "20000"}, {"run.end_time", "3e-7"}}, 2,
+                   /*nested=*/true);
 }
 
 TEST_F(ParallelRun, SphShockTubeWithoutMusclIsIdenticalOnTwoThreads) {

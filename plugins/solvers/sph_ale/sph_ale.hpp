@@ -391,8 +391,8 @@ class SphAle final : public Domain, public ParticleCoupling {
          overlap_active_ ? "FV cells overlap the particles" : "not allocated: no overlap"},
     };
     std::size_t scratch = 0;
-    for (const auto& b : blocks_)
-      scratch += capacity_bytes(b.rl, b.ul, b.rr, b.ur, b.s, b.mf, b.pf, b.vl, b.vr, b.spill);
+    for (const auto& b : blocks_) scratch += capacity_bytes(b.rl, b.ul, b.rr, b.ur, b.s, b.mf, b.pf, b.vl, b.vr);
+    for (const auto& sp : spills_) scratch += capacity_bytes(sp);
     out.push_back({"Riemann batch scratch (" + std::to_string(blocks_.size()) + " x " + std::to_string(block_pairs) +
                        " pairs) and shared-particle terms",
                    scratch, "one block per thread"});
@@ -699,30 +699,43 @@ class SphAle final : public Domain, public ParticleCoupling {
     const auto nt = static_cast<std::size_t>(threads);
     slice_total_.assign(nt, 0);
     jfill_.resize(nt);
+    // Slice t: particles [p0, p1) and the pairs that can have a j there, [kb, ke). Loops
+    // over slices, so that a team smaller than asked for (nested parallelism) still
+    // covers them all; each phase ends with the loop's barrier.
+    const auto bounds = [&](std::size_t t) {
+      const std::size_t p0 = n_ * t / nt, p1 = n_ * (t + 1) / nt;
+      return std::array<std::size_t, 4>{p0, p1, ifirst_[p0 > reach ? p0 - reach : 0], ifirst_[p1]};
+    };
 #pragma omp parallel num_threads(threads) if (threads > 1)
     {
-      const auto t = static_cast<std::size_t>(omp_get_thread_num());
-      const std::size_t p0 = n_ * t / nt, p1 = n_ * (t + 1) / nt;
-      const std::size_t kb = ifirst_[p0 > reach ? p0 - reach : 0], ke = ifirst_[p1];
-      for (std::size_t k = kb; k < ke; ++k) {
-        const std::size_t j = pairs_.j[k];
-        if (j >= p0 && j < p1) ++jfirst_[j + 1];
+#pragma omp for schedule(static, 1)
+      for (std::size_t t = 0; t < nt; ++t) {
+        const auto [p0, p1, kb, ke] = bounds(t);
+        for (std::size_t k = kb; k < ke; ++k) {
+          const std::size_t j = pairs_.j[k];
+          if (j >= p0 && j < p1) ++jfirst_[j + 1];
+        }
+        for (std::size_t p = p0 + 1; p < p1; ++p) jfirst_[p + 1] += jfirst_[p];  // prefix within
+        slice_total_[t] = p1 > p0 ? jfirst_[p1] : 0;
       }
-      for (std::size_t p = p0 + 1; p < p1; ++p) jfirst_[p + 1] += jfirst_[p];  // prefix within
-      slice_total_[t] = p1 > p0 ? jfirst_[p1] : 0;
-#pragma omp barrier
-      std::uint32_t offset = 0;
-      for (std::size_t u = 0; u < t; ++u) offset += slice_total_[u];
-      for (std::size_t p = p0 + 1; p <= p1; ++p) jfirst_[p] += offset;
-#pragma omp barrier
+#pragma omp for schedule(static, 1)
+      for (std::size_t t = 0; t < nt; ++t) {
+        const auto [p0, p1, kb, ke] = bounds(t);
+        std::uint32_t offset = 0;
+        for (std::size_t u = 0; u < t; ++u) offset += slice_total_[u];
+        for (std::size_t p = p0 + 1; p <= p1; ++p) jfirst_[p] += offset;
+      }
 #pragma omp single
       jpairs_.resize(jfirst_[n_]);
-      // (implicit barrier)
-      std::vector<std::uint32_t>& fill = jfill_[t];
-      fill.assign(p1 - p0, 0);
-      for (std::size_t k = kb; k < ke; ++k) {
-        const std::size_t j = pairs_.j[k];
-        if (j >= p0 && j < p1) jpairs_[jfirst_[j] + fill[j - p0]++] = static_cast<std::uint32_t>(k);
+#pragma omp for schedule(static, 1)
+      for (std::size_t t = 0; t < nt; ++t) {
+        const auto [p0, p1, kb, ke] = bounds(t);
+        std::vector<std::uint32_t>& fill = jfill_[t];
+        fill.assign(p1 - p0, 0);
+        for (std::size_t k = kb; k < ke; ++k) {
+          const std::size_t j = pairs_.j[k];
+          if (j >= p0 && j < p1) jpairs_[jfirst_[j] + fill[j - p0]++] = static_cast<std::uint32_t>(k);
+        }
       }
     }
   }
@@ -962,7 +975,6 @@ class SphAle final : public Domain, public ParticleCoupling {
   };
   struct Block {
     std::vector<Real> rl, ul, rr, ur, s, mf, pf, vl, vr;
-    std::vector<Spill> spill;
   };
   static constexpr std::size_t block_pairs = 1024;
 
@@ -985,62 +997,69 @@ class SphAle final : public Domain, public ParticleCoupling {
     Real* dp = dudt.data() + op();
     const int threads = np > parallel_min ? omp_get_max_threads() : 1;
     mark_shared(threads);
-    blocks_.resize(static_cast<std::size_t>(threads));
+    const auto nslice = static_cast<std::size_t>(threads);
+    blocks_.resize(nslice);
+    spills_.resize(nslice);
     std::size_t failed = np;
 #pragma omp parallel num_threads(threads) if (threads > 1)
     {
-      const auto t = static_cast<std::size_t>(omp_get_thread_num());
-      Block& blk = blocks_[t];
+      // Scratch per thread, spill list per slice: a team smaller than asked for (nested
+      // parallelism) takes several slices per thread, in order, with the same result.
+      Block& blk = blocks_[static_cast<std::size_t>(omp_get_thread_num())];
       for (auto* v : {&blk.rl, &blk.ul, &blk.rr, &blk.ur, &blk.s, &blk.mf, &blk.pf}) v->resize(block_pairs);
       if constexpr (D > 1) {
         blk.vl.resize(block_pairs * D);
         blk.vr.resize(block_pairs * D);
       }
-      blk.spill.clear();
-      const std::size_t p0 = slice_first_[t], p1 = slice_first_[t + 1];
-      for (std::size_t p = p0; p < p1; ++p) {
-        dm[p] = 0;
-        dw[p] = 0;
-        for (int d = 0; d < D; ++d) dp[p * D + d] = 0;
-      }
-      const std::size_t kend = ifirst_[p1];
-      for (std::size_t k0 = ifirst_[p0]; k0 < kend; k0 += block_pairs) {
-        const std::size_t k1 = std::min(kend, k0 + block_pairs);
-        fill_batch<L>(k0, k1, blk);
-        RiemannBatch b;
-        b.n = k1 - k0;
-        b.rho_l = blk.rl.data();
-        b.u_l = blk.ul.data();
-        b.rho_r = blk.rr.data();
-        b.u_r = blk.ur.data();
-        b.s = blk.s.data();
-        b.mass_flux = blk.mf.data();
-        b.momentum_flux = blk.pf.data();
-        const RiemannResult res = riemann_->solve(b);
-        if (!res.ok()) {
-#pragma omp critical(sph_ale_riemann_failure)
-          failed = std::min(failed, k0 + res.failed);
+#pragma omp for schedule(static, 1)
+      for (std::size_t t = 0; t < nslice; ++t) {
+        std::vector<Spill>& spill = spills_[t];
+        spill.clear();
+        const std::size_t p0 = slice_first_[t], p1 = slice_first_[t + 1];
+        for (std::size_t p = p0; p < p1; ++p) {
+          dm[p] = 0;
+          dw[p] = 0;
+          for (int d = 0; d < D; ++d) dp[p * D + d] = 0;
         }
-        const bool difference = !pown_.empty();  // see mark_touched()
-        if (set_.renormalise && difference)
-          scatter<true, true>(k0, k1, blk, dm, dw, dp);
-        else if (set_.renormalise)
-          scatter<true, false>(k0, k1, blk, dm, dw, dp);
-        else if (difference)
-          scatter<false, true>(k0, k1, blk, dm, dw, dp);
-        else
-          scatter<false, false>(k0, k1, blk, dm, dw, dp);
+        const std::size_t kend = ifirst_[p1];
+        for (std::size_t k0 = ifirst_[p0]; k0 < kend; k0 += block_pairs) {
+          const std::size_t k1 = std::min(kend, k0 + block_pairs);
+          fill_batch<L>(k0, k1, blk);
+          RiemannBatch b;
+          b.n = k1 - k0;
+          b.rho_l = blk.rl.data();
+          b.u_l = blk.ul.data();
+          b.rho_r = blk.rr.data();
+          b.u_r = blk.ur.data();
+          b.s = blk.s.data();
+          b.mass_flux = blk.mf.data();
+          b.momentum_flux = blk.pf.data();
+          const RiemannResult res = riemann_->solve(b);
+          if (!res.ok()) {
+#pragma omp critical(sph_ale_riemann_failure)
+            failed = std::min(failed, k0 + res.failed);
+          }
+          const bool difference = !pown_.empty();  // see mark_touched()
+          if (set_.renormalise && difference)
+            scatter<true, true>(k0, k1, blk, spill, dm, dw, dp);
+          else if (set_.renormalise)
+            scatter<true, false>(k0, k1, blk, spill, dm, dw, dp);
+          else if (difference)
+            scatter<false, true>(k0, k1, blk, spill, dm, dw, dp);
+          else
+            scatter<false, false>(k0, k1, blk, spill, dm, dw, dp);
+        }
       }
     }
-    // Shared particles: their terms in list order (thread order, each thread's in order).
+    // Shared particles: their terms in list order (slice order, each slice's in order).
     for (std::size_t p = 0; p < n_; ++p)
       if (shared_[p]) {
         dm[p] = 0;
         dw[p] = 0;
         for (int d = 0; d < D; ++d) dp[p * D + d] = 0;
       }
-    for (const Block& blk : blocks_)
-      for (const Spill& e : blk.spill) {
+    for (const std::vector<Spill>& spill : spills_)
+      for (const Spill& e : spill) {
         dm[e.p] += e.m;
         dw[e.p] += e.w;
         for (int d = 0; d < D; ++d) dp[e.p * D + d] += e.mv[static_cast<std::size_t>(d)];
@@ -1056,11 +1075,10 @@ class SphAle final : public Domain, public ParticleCoupling {
     slice_first_.resize(nt + 1);
     for (std::size_t t = 0; t <= nt; ++t) slice_first_[t] = n_ * t / nt;
     shared_.assign(n_, 0);
-    // Each thread marks the j of its pairs beyond its slice; two threads may mark the same
-    // particle (2D, 3D), hence the atomic store.
-#pragma omp parallel num_threads(threads) if (threads > 1)
-    {
-      const auto t = static_cast<std::size_t>(omp_get_thread_num());
+    // Each slice marks the j of its pairs beyond it; two slices may mark the same particle
+    // (2D, 3D), hence the atomic store.
+#pragma omp parallel for schedule(static, 1) num_threads(threads) if (threads > 1)
+    for (std::size_t t = 0; t < nt; ++t) {
       const std::size_t p1 = slice_first_[t + 1];
       for (std::size_t k = ifirst_[slice_first_[t]]; k < ifirst_[p1]; ++k) {
         const std::size_t j = pairs_.j[k];
@@ -1139,7 +1157,8 @@ class SphAle final : public Domain, public ParticleCoupling {
   /// sorted by i; the j terms it receives come from pairs before its run), from the
   /// value already in dm/dw/dp: the same additions in the same order as one at a time.
   template <bool Renorm, bool Difference>
-  void scatter(std::size_t k0, std::size_t k1, Block& blk, Real* dm, Real* dw, Real* dp) const {
+  void scatter(std::size_t k0, std::size_t k1, const Block& blk, std::vector<Spill>& spilled, Real* dm, Real* dw,
+               Real* dp) const {
     const std::size_t n_solid = n_ + ghosts_.size();
     const Real* w = state_.data() + ow();
     constexpr std::size_t none = std::numeric_limits<std::size_t>::max();
@@ -1156,7 +1175,7 @@ class SphAle final : public Domain, public ParticleCoupling {
     const auto spill = [&](std::size_t q, Real m_q, Real w_q, const V& p_q) {
       Spill e{static_cast<std::uint32_t>(q), m_q, w_q, {}};
       for (int d = 0; d < D; ++d) e.mv[static_cast<std::size_t>(d)] = p_q[d];
-      blk.spill.push_back(e);
+      spilled.push_back(e);
     };
     for (std::size_t k = k0; k < k1; ++k) {
       const std::size_t i = pairs_.i[k], j = pairs_.j[k], o = k - k0;
@@ -1269,7 +1288,8 @@ class SphAle final : public Domain, public ParticleCoupling {
   std::vector<std::size_t> slice_first_;  // pair_fluxes(): first particle per thread
   std::vector<char> shared_;               // pair_fluxes(): terms from several threads
   int shared_threads_ = 0;                 // thread count shared_ was marked for
-  std::vector<Block> blocks_;        // one per thread
+  std::vector<Block> blocks_;                // Riemann scratch, one per thread
+  std::vector<std::vector<Spill>> spills_;   // pair_fluxes(): one per particle slice
 
   Overlap overlap_;
   bool overlap_active_ = false;
