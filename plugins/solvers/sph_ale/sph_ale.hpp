@@ -984,11 +984,12 @@ class SphAle final : public Domain, public ParticleCoupling {
   ///
   /// The sums come out the same, to the bit, for any number of threads: they are those of
   /// one serial loop over the pair list, which adds each particle's terms in list order.
-  /// Thread t takes the pairs of its particles [P_t, P_t+1) (the list is sorted by i) and
-  /// adds into its own particles; a particle that also gets terms from another thread's
-  /// pairs (a j of a pair across a slice boundary; mark_shared()) receives all its terms
-  /// through per-thread buffers instead, which are added after the parallel loop in
-  /// thread order, i.e. in list order. One thread: no buffer, the serial loop itself.
+  /// The particles are cut into one slice per thread; slice t's pairs are those of its
+  /// particles [P_t, P_t+1) (the list is sorted by i), and they add into its own
+  /// particles. A particle that also gets terms from another slice's pairs (a j of a pair
+  /// across a slice boundary; mark_shared()) receives all its terms through per-slice
+  /// spill lists instead, which are added after the parallel loop in slice order, i.e. in
+  /// list order. One thread: one slice, no spill, the serial loop itself.
   template <Limiter L>
   std::size_t pair_fluxes(std::span<Real> dudt) {
     const std::size_t np = pairs_.size();
