@@ -18,45 +18,16 @@
 #include "pelton/registry.hpp"
 #include "pelton/scene.hpp"
 #include "pelton/simulation.hpp"
+#include "solver_test_support.hpp"
 
 namespace {
 
 using pelton::Real;
-
-constexpr Real kRhoStar = 1052.3324349;  // NUMERICS.md section 4
-
-std::string read_scene(const std::string& name) {
-  std::ifstream in(std::string(PELTON_SOURCE_DIR) + "/share/scenes/" + name);
-  EXPECT_TRUE(in) << name;
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-/// Scene diagnostics of `text`, one string per problem ("" when the scene is valid).
-std::vector<std::string> diagnostics(const std::string& text, pelton::Registry& reg) {
-  try {
-    (void)pelton::Scene::parse(text, "test.toml", {}, reg);
-  } catch (const pelton::SceneError& e) {
-    std::vector<std::string> out;
-    for (const auto& d : e.diagnostics()) out.push_back(d.str());
-    return out;
-  }
-  return {};
-}
-
-const char* kBase = R"(
-[run]
-end_time = 1.0e-5
-[boundary]
-xmin = "transmissive"
-xmax = "transmissive"
-[initial]
-type = "riemann"
-x0 = 0.5
-left = { rho = 1100.0 }
-right = { rho = 1000.0 }
-)";
+using pelton::test::diagnostics;
+using pelton::test::kBase;
+using pelton::test::kRhoStar;
+using pelton::test::read_scene;
+using pelton::test::run_scene;
 
 class FvPlugin : public ::testing::Test {
  protected:
@@ -166,20 +137,6 @@ region = [0.2, 1.0]
 }
 
 // ---- full stack --------------------------------------------------------------------------
-
-struct Run {
-  pelton::RunResult result;
-  std::vector<std::pair<std::string, pelton::Samples>> samples;
-};
-
-Run run_scene(const std::string& text, const std::vector<pelton::Override>& overrides, pelton::Registry& reg) {
-  const auto scene = pelton::Scene::parse(text, "test.toml", overrides, reg);
-  pelton::Simulation sim(scene, reg);
-  Run r;
-  r.result = sim.run({.output_dir = {}, .progress = false, .write_files = false});
-  r.samples = sim.samples();
-  return r;
-}
 
 Real plateau_deviation(const pelton::Samples& s, Real t) {
   // Between the rarefaction tail and the shock (NUMERICS.md values), 0.05 m inside.

@@ -7,59 +7,30 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "pelton/registry.hpp"
 #include "pelton/scene.hpp"
 #include "pelton/simulation.hpp"
+#include "solver_test_support.hpp"
 
 namespace {
 
 using pelton::Real;
-
-constexpr Real kRhoStar = 1052.3324349;  // NUMERICS.md section 4
-
-std::string read_scene(const std::string& name) {
-  std::ifstream in(std::string(PELTON_SOURCE_DIR) + "/share/scenes/" + name);
-  EXPECT_TRUE(in) << name;
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-std::vector<std::string> diagnostics(const std::string& text, pelton::Registry& reg) {
-  try {
-    (void)pelton::Scene::parse(text, "test.toml", {}, reg);
-  } catch (const pelton::SceneError& e) {
-    std::vector<std::string> out;
-    for (const auto& d : e.diagnostics()) out.push_back(d.str());
-    return out;
-  }
-  return {};
-}
-
-const char* kBase = R"(
-[run]
-end_time = 1.0e-5
-[boundary]
-xmin = "transmissive"
-xmax = "transmissive"
-[initial]
-type = "riemann"
-x0 = 0.5
-left = { rho = 1100.0 }
-right = { rho = 1000.0 }
-)";
+using pelton::test::diagnostics;
+using pelton::test::kBase;
+using pelton::test::kRhoStar;
+using pelton::test::read_scene;
+using pelton::test::run_scene;
 
 class SphPlugin : public ::testing::Test {
  protected:
   pelton::RunResult run(const std::string& text, const std::vector<pelton::Override>& sets,
                         std::vector<std::pair<std::string, pelton::Samples>>* samples = nullptr) {
-    const auto scene = pelton::Scene::parse(text, "test.toml", sets, reg_);
-    pelton::Simulation sim(scene, reg_);
-    auto r = sim.run({.output_dir = {}, .progress = false, .write_files = false});
-    if (samples) *samples = sim.samples();
-    return r;
+    auto r = run_scene(text, sets, reg_);
+    if (samples) *samples = std::move(r.samples);
+    return r.result;
   }
   pelton::Registry reg_{{PELTON_TEST_PLUGIN_DIR}};
 };
