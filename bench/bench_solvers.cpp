@@ -116,6 +116,7 @@ void sph_rhs_benchmark(benchmark::State& state, std::int64_t n, int threads = 1)
     pelton::Domain& d = s.domain();
     const std::size_t pairs = count_pairs_1d(d, s.scene());
     std::vector<Real> dudt(d.state().size());
+    d.state_changed(s.time());    // the geometry cuts the particles into one slice per thread
     (void)d.rhs(s.time(), dudt);  // warm-up: first touch of dudt and the work arrays
     for (auto _ : state) {
       auto f = d.rhs(s.time(), dudt);

@@ -378,7 +378,7 @@ class SphAle final : public Domain, public ParticleCoupling {
            return b;
          }(),
          "always"},
-        {"per-thread particle slices, shared-particle marks", capacity_bytes(slice_first_, shared_), "always"},
+        {"particle slices, shared-particle marks", capacity_bytes(slice_first_, shared_), "always"},
         at_first_step({"MUSCL gradients of rho and v", capacity_bytes(grho_, gvel_),
                        muscl ? "limiter = " + std::string(limiter_names[static_cast<int>(set_.limiter)]) + " (MUSCL)"
                              : "not allocated: limiter = none"},
@@ -589,7 +589,6 @@ class SphAle final : public Domain, public ParticleCoupling {
     index_pairs();
     if (set_.renormalise) renormalisation();
     mark_touched();
-    shared_threads_ = 0;  // new pairs: pair_fluxes() marks the shared particles again
     geometry_dirty_ = false;
     geometry_overlap_ = overlap_active_;
   }
@@ -676,10 +675,12 @@ class SphAle final : public Domain, public ParticleCoupling {
   /// over the list (pairs with p as j have i < p, so they come first), whatever the
   /// number of threads: the results do not depend on it.
   ///
-  /// jfirst_/jpairs_ are the transpose of the list, built by the owners: each thread
-  /// takes a slice of the particles and scans, in list order, the pairs that can have a
-  /// j in it (i >= its first particle minus the largest j - i). It counts and then files
-  /// them itself: no atomics and no sort, and list order by construction.
+  /// jfirst_/jpairs_ are the transpose of the list, built by the owners: the particles
+  /// are cut into one slice per thread (slice_first_), and each slice scans, in list
+  /// order, the pairs that can have a j in it (i >= its first particle minus the largest
+  /// j - i). It counts and then files them itself: no atomics and no sort, and list order
+  /// by construction. The same scan marks its particles that are the j of a pair from an
+  /// earlier slice (shared_): pair_fluxes() uses these slices.
   void index_pairs() {
     const std::size_t npair = pairs_.size();
     const bool par = npair > parallel_min;
@@ -697,13 +698,16 @@ class SphAle final : public Domain, public ParticleCoupling {
     }
     const int threads = par ? omp_get_max_threads() : 1;
     const auto nt = static_cast<std::size_t>(threads);
+    slice_first_.resize(nt + 1);
+    for (std::size_t t = 0; t <= nt; ++t) slice_first_[t] = n_ * t / nt;
+    shared_.resize(n_);
     slice_total_.assign(nt, 0);
     jfill_.resize(nt);
     // Slice t: particles [p0, p1) and the pairs that can have a j there, [kb, ke). Loops
     // over slices, so that a team smaller than asked for (nested parallelism) still
     // covers them all; each phase ends with the loop's barrier.
     const auto bounds = [&](std::size_t t) {
-      const std::size_t p0 = n_ * t / nt, p1 = n_ * (t + 1) / nt;
+      const std::size_t p0 = slice_first_[t], p1 = slice_first_[t + 1];
       return std::array<std::size_t, 4>{p0, p1, ifirst_[p0 > reach ? p0 - reach : 0], ifirst_[p1]};
     };
 #pragma omp parallel num_threads(threads) if (threads > 1)
@@ -711,9 +715,13 @@ class SphAle final : public Domain, public ParticleCoupling {
 #pragma omp for schedule(static, 1)
       for (std::size_t t = 0; t < nt; ++t) {
         const auto [p0, p1, kb, ke] = bounds(t);
+        std::fill(shared_.begin() + static_cast<std::ptrdiff_t>(p0), shared_.begin() + static_cast<std::ptrdiff_t>(p1), 0);
+        const std::size_t own = ifirst_[p0];  // pairs before it belong to earlier slices
         for (std::size_t k = kb; k < ke; ++k) {
           const std::size_t j = pairs_.j[k];
-          if (j >= p0 && j < p1) ++jfirst_[j + 1];
+          if (j < p0 || j >= p1) continue;
+          ++jfirst_[j + 1];
+          if (k < own) shared_[j] = 1;
         }
         for (std::size_t p = p0 + 1; p < p1; ++p) jfirst_[p + 1] += jfirst_[p];  // prefix within
         slice_total_[t] = p1 > p0 ? jfirst_[p1] : 0;
@@ -966,13 +974,13 @@ class SphAle final : public Domain, public ParticleCoupling {
     return 0.0;
   }
 
-  /// Riemann batch of one block of pairs (per-thread scratch, so the batch stays in cache).
-  /// A pair term for a particle shared between threads (pair_fluxes()).
+  /// A pair term for a particle shared between slices (pair_fluxes()).
   struct Spill {
     std::uint32_t p;
     Real m, w;
     std::array<Real, D> mv;
   };
+  /// Riemann batch of one block of pairs (per-thread scratch, so the batch stays in cache).
   struct Block {
     std::vector<Real> rl, ul, rr, ur, s, mf, pf, vl, vr;
   };
@@ -987,7 +995,7 @@ class SphAle final : public Domain, public ParticleCoupling {
   /// The particles are cut into one slice per thread; slice t's pairs are those of its
   /// particles [P_t, P_t+1) (the list is sorted by i), and they add into its own
   /// particles. A particle that also gets terms from another slice's pairs (a j of a pair
-  /// across a slice boundary; mark_shared()) receives all its terms through per-slice
+  /// across a slice boundary; shared_, marked by index_pairs()) receives all its terms through per-slice
   /// spill lists instead, which are added after the parallel loop in slice order, i.e. in
   /// list order. One thread: one slice, no spill, the serial loop itself.
   template <Limiter L>
@@ -996,13 +1004,18 @@ class SphAle final : public Domain, public ParticleCoupling {
     Real* dw = dudt.data() + ow();
     Real* dm = dudt.data() + om();
     Real* dp = dudt.data() + op();
-    const int threads = np > parallel_min ? omp_get_max_threads() : 1;
-    mark_shared(threads);
-    const auto nslice = static_cast<std::size_t>(threads);
+    // The slices of index_pairs(), one per thread.
+    const std::size_t nslice = slice_first_.size() - 1;
     blocks_.resize(nslice);
     spills_.resize(nslice);
+    const bool difference = !pown_.empty();  // see mark_touched()
+    const auto zero = [&](std::size_t p) {
+      dm[p] = 0;
+      dw[p] = 0;
+      for (int d = 0; d < D; ++d) dp[p * D + d] = 0;
+    };
     std::size_t failed = np;
-#pragma omp parallel num_threads(threads) if (threads > 1)
+#pragma omp parallel num_threads(static_cast<int>(nslice)) if (nslice > 1)
     {
       // Scratch per thread, spill list per slice: a team smaller than asked for (nested
       // parallelism) takes several slices per thread, in order, with the same result.
@@ -1017,11 +1030,7 @@ class SphAle final : public Domain, public ParticleCoupling {
         std::vector<Spill>& spill = spills_[t];
         spill.clear();
         const std::size_t p0 = slice_first_[t], p1 = slice_first_[t + 1];
-        for (std::size_t p = p0; p < p1; ++p) {
-          dm[p] = 0;
-          dw[p] = 0;
-          for (int d = 0; d < D; ++d) dp[p * D + d] = 0;
-        }
+        for (std::size_t p = p0; p < p1; ++p) zero(p);
         const std::size_t kend = ifirst_[p1];
         for (std::size_t k0 = ifirst_[p0]; k0 < kend; k0 += block_pairs) {
           const std::size_t k1 = std::min(kend, k0 + block_pairs);
@@ -1040,7 +1049,6 @@ class SphAle final : public Domain, public ParticleCoupling {
 #pragma omp critical(sph_ale_riemann_failure)
             failed = std::min(failed, k0 + res.failed);
           }
-          const bool difference = !pown_.empty();  // see mark_touched()
           if (set_.renormalise && difference)
             scatter<true, true>(k0, k1, blk, spill, dm, dw, dp);
           else if (set_.renormalise)
@@ -1054,11 +1062,7 @@ class SphAle final : public Domain, public ParticleCoupling {
     }
     // Shared particles: their terms in list order (slice order, each slice's in order).
     for (std::size_t p = 0; p < n_; ++p)
-      if (shared_[p]) {
-        dm[p] = 0;
-        dw[p] = 0;
-        for (int d = 0; d < D; ++d) dp[p * D + d] = 0;
-      }
+      if (shared_[p]) zero(p);
     for (const std::vector<Spill>& spill : spills_)
       for (const Spill& e : spill) {
         dm[e.p] += e.m;
@@ -1066,30 +1070,6 @@ class SphAle final : public Domain, public ParticleCoupling {
         for (int d = 0; d < D; ++d) dp[e.p * D + d] += e.mv[static_cast<std::size_t>(d)];
       }
     return failed;
-  }
-
-  /// Slices of the particles per thread (slice_first_) and the particles that get terms
-  /// from more than one slice (shared_), for `threads` threads. Cached per geometry.
-  void mark_shared(int threads) {
-    const auto nt = static_cast<std::size_t>(threads);
-    if (shared_threads_ == threads && shared_.size() == n_) return;
-    slice_first_.resize(nt + 1);
-    for (std::size_t t = 0; t <= nt; ++t) slice_first_[t] = n_ * t / nt;
-    shared_.assign(n_, 0);
-    // Each slice marks the j of its pairs beyond it; two slices may mark the same particle
-    // (2D, 3D), hence the atomic store.
-#pragma omp parallel for schedule(static, 1) num_threads(threads) if (threads > 1)
-    for (std::size_t t = 0; t < nt; ++t) {
-      const std::size_t p1 = slice_first_[t + 1];
-      for (std::size_t k = ifirst_[slice_first_[t]]; k < ifirst_[p1]; ++k) {
-        const std::size_t j = pairs_.j[k];
-        if (j >= p1 && j < n_) {
-#pragma omp atomic write
-          shared_[j] = 1;
-        }
-      }
-    }
-    shared_threads_ = threads;
   }
 
   /// Left (i) and right (j) states reconstructed to the pair midpoint, normal velocities,
@@ -1151,7 +1131,7 @@ class SphAle final : public Domain, public ParticleCoupling {
   /// Riemann flux acts along n, so only the component n . gradW enters the fluxes.
   /// Per pair, once for both particles: the mass term 2 (n . gradW) F_m, the ALE volume
   /// term (v0_j - v0_i) . gradW and the momentum flux vector, added to i with weight
-  /// w_i vol_j and to j with w_j vol_i (into dm, dw, dp, or the thread's spill list for
+  /// w_i vol_j and to j with w_j vol_i (into dm, dw, dp, or the slice's spill list for
   /// shared particles: pair_fluxes()).
   ///
   /// Particle i's own terms are summed in registers over its run of pairs (the list is
@@ -1284,11 +1264,10 @@ class SphAle final : public Domain, public ParticleCoupling {
   std::vector<std::uint32_t> ifirst_, jfirst_;  // see index_pairs()
   std::vector<std::uint32_t> jpairs_;
   std::vector<std::uint32_t> slice_total_;             // index_pairs(): j entries per slice
-  std::vector<std::vector<std::uint32_t>> jfill_;      // index_pairs(): per-thread cursors
+  std::vector<std::vector<std::uint32_t>> jfill_;      // index_pairs(): per-slice cursors
   std::vector<std::size_t> slice_start_;  // filter_candidates(): output offset per thread
-  std::vector<std::size_t> slice_first_;  // pair_fluxes(): first particle per thread
-  std::vector<char> shared_;               // pair_fluxes(): terms from several threads
-  int shared_threads_ = 0;                 // thread count shared_ was marked for
+  std::vector<std::size_t> slice_first_;  // index_pairs(): first particle per slice
+  std::vector<char> shared_;               // index_pairs(): terms from several slices
   std::vector<Block> blocks_;                // Riemann scratch, one per thread
   std::vector<std::vector<Spill>> spills_;   // pair_fluxes(): one per particle slice
 
