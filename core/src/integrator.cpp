@@ -68,7 +68,7 @@ std::optional<StepFailure> Integrator::step(std::span<Domain* const> domains,
       const std::size_t n = u.size();
       const Real a = st.a, b = st.b;
       // Element by element: the same result on any number of threads.
-#pragma omp parallel for schedule(static) if (n > (1U << 16U) && omp_get_max_threads() > 1)
+#pragma omp parallel for schedule(static) if (n > vector_parallel_min && omp_get_max_threads() > 1)
       for (std::size_t i = 0; i < n; ++i) up[i] = a * u0[i] + b * (up[i] + dt * k[i]);
       domains[d]->state_changed(t_after);
     }

@@ -21,8 +21,7 @@ int max_threads() { return omp_get_max_threads(); }
 
 void assign_parallel(std::vector<Real>& dst, std::span<const Real> src) {
   dst.resize(src.size());
-  constexpr std::size_t serial_below = 1U << 16U;
-#pragma omp parallel if (src.size() > serial_below && omp_get_max_threads() > 1)
+#pragma omp parallel if (src.size() > vector_parallel_min && omp_get_max_threads() > 1)
   {
     const auto [a, b] = thread_slice(src.size());
     std::copy(src.begin() + static_cast<std::ptrdiff_t>(a), src.begin() + static_cast<std::ptrdiff_t>(b),

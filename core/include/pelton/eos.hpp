@@ -58,9 +58,11 @@ struct Tait {
   /// each instead of a pow. Agrees with density(p) to an ulp or two; a poor guess or a
   /// fractional gamma falls back to density(p).
   [[nodiscard]] Real density_near(Real p, Real rho_guess) const {
-    if (!(gamma >= 2.0 && gamma <= 32.0 && gamma == std::floor(gamma))) return density(p);
+    if (!newton_gamma()) return density(p);
     return newton_density(*this, static_cast<unsigned>(gamma), p, rho_guess);
   }
+  /// gamma is a whole number 2 .. 32: density_near() iterates instead of calling pow.
+  [[nodiscard]] bool newton_gamma() const { return gamma >= 2.0 && gamma <= 32.0 && gamma == std::floor(gamma); }
   /// Density at which the sound speed equals c (inverse of sound_speed()).
   [[nodiscard]] Real density_from_sound_speed(Real c) const {
     return rho0 * std::pow(c / c0, 2.0 / (gamma - 1.0));
@@ -121,6 +123,7 @@ template <unsigned G>
 struct TaitFixed {
   static_assert(G >= 2 && G <= 32);
   explicit TaitFixed(const Tait& t) : rho0(t.rho0), c0(t.c0), b(t.B()), tait(t) {}
+  static constexpr Real gamma = G;
   Real rho0, c0, b;
   Tait tait;
 

@@ -16,6 +16,10 @@ namespace pelton {
 /// Threads a parallel region would use now (OMP_NUM_THREADS, omp_set_num_threads()).
 int max_threads();
 
+/// Whole-state vector loops of the core (integrator updates, state copies) run on all
+/// threads from this length on; shorter ones stay serial.
+inline constexpr std::size_t vector_parallel_min = std::size_t{1} << 16U;
+
 /// dst = src, in one slice per thread for long vectors (the run loop's copies of whole
 /// states: a serial memcpy there caps the speed-up of a step). The same bytes either way.
 void assign_parallel(std::vector<Real>& dst, std::span<const Real> src);

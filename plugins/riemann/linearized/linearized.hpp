@@ -26,8 +26,7 @@ class Linearized final : public RiemannSolver {
     // Water's gamma = 7 with the powers fixed at compile time; any other gamma through
     // Tait (same results: TaitFixed does the same products).
     if (eos_.gamma == 7.0) return solve_batch(TaitFixed<7>(eos_), b);
-    const Real g = eos_.gamma;
-    if (g >= 2.0 && g <= 32.0 && g == std::floor(g)) return solve_batch(Tait(eos_), b);
+    if (eos_.newton_gamma()) return solve_batch(Tait(eos_), b);
     // A fractional gamma: rho(p_E) by pow (Tait::density_near), one interface at a time.
     const Tait eos = eos_;
     return solve_pointwise(b, [eos](RiemannState l, RiemannState r, Real s) { return flux_of(eos, l, r, s); });
@@ -72,7 +71,7 @@ class Linearized final : public RiemannSolver {
     Real* __restrict mass = b.mass_flux;
     Real* __restrict momentum = b.momentum_flux;
     const Real B = eos.B(), rho0 = eos.rho0;
-    const Real gamma = eos_gamma(eos);
+    const Real gamma = eos.gamma;
     const unsigned g = static_cast<unsigned>(gamma);
     const Real inv_g = 1.0 / static_cast<Real>(g);
     const Real unsettled = std::numeric_limits<Real>::quiet_NaN();
@@ -117,12 +116,6 @@ class Linearized final : public RiemannSolver {
     return res;
   }
 
-  static Real eos_gamma(const Tait& e) { return e.gamma; }
-  template <unsigned G>
-  static Real eos_gamma(const TaitFixed<G>&) {
-    return G;
-  }
-
   template <class Eos>
   [[nodiscard]] static RiemannFlux flux_of(const Eos& eos, RiemannState l, RiemannState r, Real s) {
     const Real p_l = eos.pressure(l.rho), p_r = eos.pressure(r.rho);
@@ -143,7 +136,7 @@ class Linearized final : public RiemannSolver {
     if (!(p_e > -eos.B())) return {0.0, -eos.B(), false};
     // The EOS expanded about the left state to second order is close to rho(p_e) (third
     // order in p_e - p_l): a good start for the Newton iteration that replaces a pow.
-    const Real rho_e = eos.density_near(p_e, Tait::density_taylor(eos_gamma(eos), l.rho, p_l, c_l, p_e));
+    const Real rho_e = eos.density_near(p_e, Tait::density_taylor(eos.gamma, l.rho, p_l, c_l, p_e));
     const Real m = rho_e * (u_e - s);
     return {m, m * u_e + p_e, true};
   }
