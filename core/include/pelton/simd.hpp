@@ -1,7 +1,7 @@
 #pragma once
 // Batched loops that the compiler vectorises get an AVX2 version next to the baseline
 // x86-64 one (SSE2, which the build targets so that the binaries run on any x86-64):
-// GCC/Clang's target_clones compiles the function twice and picks one at load time by
+// GCC's target_clones compiles the function twice and picks one at load time by
 // the CPU (an ifunc). AVX2 without FMA: the same IEEE operations in the same order, so
 // both versions, and the scalar code, give the same bits. Functions called from a clone
 // and not inlined into it stay baseline code, so no AVX2 instruction can leak into code
