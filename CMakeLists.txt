@@ -17,6 +17,14 @@ option(PELTON_BUILD_TESTS "Build the test suite" ON)
 option(PELTON_BUILD_BENCHMARKS "Build the Google Benchmark programs" OFF)
 
 include(GNUInstallDirs)
+
+# One version: project() above and PELTON_VERSION_STRING (compiled into pelton and stamped
+# on summaries and checkpoints) must agree.
+file(STRINGS core/include/pelton/version.hpp pelton_version_line REGEX "^#define PELTON_VERSION_STRING ")
+if(NOT pelton_version_line STREQUAL "#define PELTON_VERSION_STRING \"${PROJECT_VERSION}\"")
+  message(FATAL_ERROR "core/include/pelton/version.hpp says '${pelton_version_line}' but project() says "
+                      "VERSION ${PROJECT_VERSION}: change both")
+endif()
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
@@ -54,5 +62,8 @@ endif()
 
 include(PeltonPackage)
 
-# Scenes, studies and plotting scripts, so an installed pelton can run the seed cases.
-install(DIRECTORY share/scenes share/studies share/plot DESTINATION ${CMAKE_INSTALL_DATADIR}/pelton)
+# Scenes, studies and plotting scripts, so an installed pelton can run the seed cases; the
+# plugin template and the vectorised Riemann batch that docs/plugin-guide.md points to.
+install(DIRECTORY share/scenes share/studies share/plot share/templates DESTINATION ${CMAKE_INSTALL_DATADIR}/pelton)
+install(FILES plugins/riemann/linearized/linearized.hpp plugins/riemann/linearized/linearized_plugin.cpp
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/pelton/examples/linearized)

@@ -1,8 +1,10 @@
-# Thin wrapper around CMake. The two commands of the README:
-#   make run    install what is missing, build, run the coupled shock tube (results + plot)
-#   make test   install what is missing, build, run the whole test suite (also under
-#               AddressSanitizer + UndefinedBehaviorSanitizer), the out-of-tree plugin check,
-#               every benchmark once briefly, and the scene fuzzer for a minute
+# Thin wrapper around CMake. The two commands of the README are `./make.sh run` and
+# `./make.sh test`: make.sh installs the Debian packages (make itself among them), then
+# runs these targets:
+#   run    build, run the coupled shock tube and the sinusoidal inlet (results + plots)
+#   test   build, run the whole test suite (also under AddressSanitizer +
+#          UndefinedBehaviorSanitizer), the out-of-tree plugin check, every benchmark
+#          once briefly, and the scene fuzzer for a minute
 BUILD ?= build
 BUILD_SAN ?= build-sanitize
 JOBS ?= $(shell nproc)

@@ -273,7 +273,7 @@ Registry::Loaded& Registry::load(const fs::path& lib_path, const PluginManifest*
   }
   if (!lib->has(kEntryPoint))
     throw PluginError(file + ": error: not a Pelton plugin: no entry point '" + kEntryPoint +
-                      "' (define it with PELTON_PLUGIN(...))");
+                      "' (define it with PELTON_PLUGIN(register_function))");
   const pelton_plugin_info* pi = nullptr;
   try {
     pi = lib->get<const pelton_plugin_info*()>(kEntryPoint)();
@@ -294,6 +294,11 @@ Registry::Loaded& Registry::load(const fs::path& lib_path, const PluginManifest*
   if (manifest && manifest->plugin != pname)
     throw PluginError(file + ": error: plugin calls itself '" + pname + "' but its manifest " +
                       manifest->manifest.string() + " says '" + manifest->plugin + "'");
+  const std::string pversion = pi->version ? pi->version : "";
+  if (manifest && manifest->version != pversion)
+    throw PluginError(file + ": error: plugin '" + pname + "' is version '" + pversion + "' but its manifest " +
+                      manifest->manifest.string() + " says '" + manifest->version +
+                      "'; the library and its manifest come from different builds: rebuild the plugin");
 
   CollectingHost host;
   const char* err = nullptr;
@@ -334,7 +339,7 @@ Registry::Loaded& Registry::load(const fs::path& lib_path, const PluginManifest*
   auto loaded = std::make_unique<Loaded>();
   loaded->lib = std::move(lib);
   loaded->plugin = pname;
-  loaded->version = pi->version ? pi->version : "";
+  loaded->version = pversion;
   loaded->path = path;
   const std::size_t idx = loaded_.size();
   for (auto& c : host.components) {

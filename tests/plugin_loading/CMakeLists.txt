@@ -16,6 +16,7 @@ pelton_loading_fixture(throwing fixture-throwing riemann/fixture-throwing)
 pelton_loading_fixture(mismatch fixture-mismatch riemann/fixture-mismatch)
 pelton_loading_fixture(wrong_abi fixture-wrong-abi riemann/fixture-wrong-abi)
 pelton_loading_fixture(wrong_fingerprint fixture-wrong-fingerprint riemann/fixture-wrong-fingerprint)
+pelton_loading_fixture(wrong_version fixture-wrong-version riemann/fixture-wrong-version)
 pelton_loading_fixture(no_entry fixture-no-entry riemann/fixture-no-entry)
 
 pelton_add_test(plugin_loading_tests SOURCES loader_test.cpp lazy_loading_test.cpp)

@@ -7,6 +7,7 @@
 
 #include "pelton/registry.hpp"
 #include "pelton/riemann.hpp"
+#include "pelton/version.hpp"
 
 namespace fs = std::filesystem;
 using namespace pelton;
@@ -141,6 +142,19 @@ TEST(PluginLoader, ManifestThatDisagreesWithRegistrationIsRefused) {
     const std::string msg = e.what();
     EXPECT_NE(msg.find("missing riemann/fixture-mismatch"), std::string::npos) << msg;
     EXPECT_NE(msg.find("undeclared riemann/fixture-other-name"), std::string::npos) << msg;
+  }
+}
+
+TEST(PluginLoader, LibraryWhoseVersionDiffersFromItsManifestIsRefusedNamingBoth) {
+  Registry reg({fixture_dir("wrong_version")});
+  try {
+    reg.info(Category::riemann, "fixture-wrong-version");
+    FAIL() << "a library of version 9.9.9 was accepted beside a manifest of " PELTON_VERSION_STRING;
+  } catch (const PluginError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("is version '9.9.9'"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("says '" PELTON_VERSION_STRING "'"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("rebuild the plugin"), std::string::npos) << msg;
   }
 }
 

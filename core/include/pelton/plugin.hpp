@@ -80,8 +80,29 @@ struct pelton_plugin_info {
 };
 }
 
-/// Defines the entry point. `fn` is `void fn(pelton::Host&)`.
-#define PELTON_PLUGIN(plugin_name, plugin_version, fn)                                  \
+/// Defines the plugin's one exported entry point: `PELTON_PLUGIN(fn)`, with `fn` a
+/// `void fn(pelton::Host&)` that registers the components.
+///
+/// The plugin's name and version have one source, the build: `pelton_add_plugin()` passes
+/// its PLUGIN name and its VERSION (default: the project's VERSION) to the compiler as
+/// PELTON_PLUGIN_NAME / PELTON_PLUGIN_VERSION and writes the same two strings into the
+/// manifest; the loader refuses a library whose name or version differs from its manifest.
+#define PELTON_PLUGIN(...) PELTON_PLUGIN_SELECT_(__VA_ARGS__, PELTON_PLUGIN_OLD_FORM_, PELTON_PLUGIN_OLD_FORM_, \
+                                                 PELTON_PLUGIN_ENTRY_, )(__VA_ARGS__)
+#define PELTON_PLUGIN_SELECT_(a, b, c, macro, ...) macro
+#define PELTON_PLUGIN_OLD_FORM_(...)                                                    \
+  static_assert(false, "PELTON_PLUGIN takes one argument, the registration function: "  \
+                       "write PELTON_PLUGIN(fn); the name and version come from "       \
+                       "pelton_add_plugin(... PLUGIN <name> VERSION <version>)");
+#if defined(PELTON_PLUGIN_NAME) && defined(PELTON_PLUGIN_VERSION)
+#define PELTON_PLUGIN_ENTRY_(fn) PELTON_PLUGIN_DEFINE_ENTRY_(PELTON_PLUGIN_NAME, PELTON_PLUGIN_VERSION, fn)
+#else
+#define PELTON_PLUGIN_ENTRY_(fn)                                                        \
+  static_assert(false, "PELTON_PLUGIN_NAME / PELTON_PLUGIN_VERSION are not defined: build "  \
+                       "the plugin with pelton_add_plugin() (find_package(Pelton))");
+#endif
+/// The entry point itself, for the macro above (and for test fixtures that must lie).
+#define PELTON_PLUGIN_DEFINE_ENTRY_(plugin_name, plugin_version, fn)                    \
   namespace {                                                                           \
   const char* pelton_plugin_register_trampoline(pelton::Host* host) {                  \
     static std::string error;                                                           \

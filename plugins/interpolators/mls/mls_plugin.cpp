@@ -28,4 +28,4 @@ void register_mls(pelton::Host& host) {
 
 }  // namespace
 
-PELTON_PLUGIN(PELTON_PLUGIN_NAME, "0.1.0", register_mls)
+PELTON_PLUGIN(register_mls)

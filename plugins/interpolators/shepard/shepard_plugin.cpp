@@ -16,4 +16,4 @@ void register_shepard(pelton::Host& host) {
 
 }  // namespace
 
-PELTON_PLUGIN(PELTON_PLUGIN_NAME, "0.1.0", register_shepard)
+PELTON_PLUGIN(register_shepard)

@@ -42,4 +42,4 @@ void register_splines(pelton::Host& host) {
 
 }  // namespace
 
-PELTON_PLUGIN(PELTON_PLUGIN_NAME, "0.1.0", register_splines)
+PELTON_PLUGIN(register_splines)

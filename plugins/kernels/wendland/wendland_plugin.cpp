@@ -42,4 +42,4 @@ void register_wendland(pelton::Host& host) {
 
 }  // namespace
 
-PELTON_PLUGIN(PELTON_PLUGIN_NAME, "0.1.0", register_wendland)
+PELTON_PLUGIN(register_wendland)

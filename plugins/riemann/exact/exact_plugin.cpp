@@ -19,4 +19,4 @@ void register_exact(pelton::Host& host) {
 
 }  // namespace
 
-PELTON_PLUGIN(PELTON_PLUGIN_NAME, "0.1.0", register_exact)
+PELTON_PLUGIN(register_exact)

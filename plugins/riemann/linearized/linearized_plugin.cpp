@@ -33,4 +33,4 @@ void register_linearized(pelton::Host& host) {
 
 }  // namespace
 
-PELTON_PLUGIN(PELTON_PLUGIN_NAME, "0.1.0", register_linearized)
+PELTON_PLUGIN(register_linearized)

@@ -27,4 +27,4 @@ void register_roe(pelton::Host& host) {
 
 }  // namespace
 
-PELTON_PLUGIN(PELTON_PLUGIN_NAME, "0.1.0", register_roe)
+PELTON_PLUGIN(register_roe)

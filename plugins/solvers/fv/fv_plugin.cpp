@@ -114,4 +114,4 @@ void register_fv(pelton::Host& host) {
 
 }  // namespace
 
-PELTON_PLUGIN("fv", "0.1.0", register_fv)
+PELTON_PLUGIN(register_fv)

@@ -29,7 +29,7 @@ pelton::Schema sph_schema() {
       .def(std::string("lagrangian"));
   s.reals("transport_velocity",
           "constant transport velocity v0 (m/s, one entry per dimension); required with "
-          "transport = \"prescribed\", ignored otherwise")
+          "transport = \"prescribed\" and an error with any other transport")
       .length(1, 3);
   s.component("kernel", pelton::Category::kernel, "wendland-c2",
               "smoothing kernel; h = kernel.h_over_dx * dx (dx: initial spacing along x)");
@@ -117,4 +117,4 @@ void register_sph(pelton::Host& host) {
 
 }  // namespace
 
-PELTON_PLUGIN(PELTON_PLUGIN_NAME, "0.1.0", register_sph)
+PELTON_PLUGIN(register_sph)
