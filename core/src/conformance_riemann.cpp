@@ -9,7 +9,9 @@
 #include <functional>
 #include <limits>
 #include <optional>
+#include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "pelton/conformance.hpp"
@@ -105,7 +107,7 @@ CheckResult run_check(const std::string& name, const std::function<CheckResult()
   }
 }
 
-/// Vacuum threshold of u_R - u_L for densities rho_l, rho_r (NUMERICS.md section 4).
+/// Vacuum threshold of u_R - u_L for densities rho_l, rho_r (docs/theory.md §4.8).
 Real vacuum_du(const Tait& eos, Real rho_l, Real rho_r) {
   return 2.0 * (eos.sound_speed(rho_l) + eos.sound_speed(rho_r)) / (eos.gamma - 1.0);
 }
@@ -282,6 +284,27 @@ std::vector<Case> strong_cases(const Tait& eos) {
   return out;
 }
 
+/// Implied interface densities of a flux, left and right: a first-order update with this
+/// flux at CFL 1/2 for the signal speed Lambda (relative to the interface) is a convex
+/// combination of the side densities and rho_L - (m - m_L)/Lambda, rho_R - (m_R - m)/Lambda
+/// (Einfeldt's positivity argument; m_K = rho_K (u_K - s)). For the exact flux these are
+/// convex combinations of the side state and an average of the positive solution. Lambda
+/// bounds every wave speed: max |u_K - s| + c_K and the exact outermost waves.
+std::pair<Real, Real> implied_densities(const Tait& eos, const Case& k, const RiemannFlux& f) {
+  Real lambda = std::max(std::abs(k.l.u - k.s) + eos.sound_speed(k.l.rho),
+                         std::abs(k.r.u - k.s) + eos.sound_speed(k.r.rho));
+  if (auto ex = ExactRiemann::solve(eos, k.l, k.r))
+    lambda = std::max({lambda, std::abs(ex->left_head() - k.s), std::abs(ex->right_head() - k.s)});
+  return {k.l.rho - (f.mass - k.l.rho * (k.l.u - k.s)) / lambda,
+          k.r.rho - (k.r.rho * (k.r.u - k.s) - f.mass) / lambda};
+}
+
+/// The outputs of an interface that is not solved (riemann.hpp, "Vacuum"): mass exactly 0,
+/// momentum -B to 1e-12 (a plugin may compute B in another order).
+bool is_vacuum_flux(const Tait& eos, const RiemannFlux& f) {
+  return f.mass == 0.0 && std::abs(f.momentum + eos.B()) <= 1e-12 * eos.B();
+}
+
 CheckResult check_positivity(const RiemannSolver& solver) {
   const Tait& eos = solver.eos();
   int n = 0, n_ok = 0, non_finite = 0, unsolved = 0, negative = 0;
@@ -304,16 +327,7 @@ CheckResult check_positivity(const RiemannSolver& solver) {
       continue;
     }
     ++n_ok;
-    // Implied densities: a first-order update with this flux at CFL 1/2 for the signal
-    // speed Lambda (relative to the interface) is a convex combination of the side
-    // densities and rho_L - (m - m_L)/Lambda, rho_R - (m_R - m)/Lambda (Einfeldt's
-    // positivity argument; m_K = rho_K (u_K - s)). For the exact flux these are convex
-    // combinations of the side state and an average of the positive solution. Lambda
-    // bounds every wave speed: max |u_K - s| + c_K and the exact outermost waves.
-    Real lambda = std::max(std::abs(k.l.u - k.s) + eos.sound_speed(k.l.rho),
-                           std::abs(k.r.u - k.s) + eos.sound_speed(k.r.rho));
-    if (auto ex = ExactRiemann::solve(eos, k.l, k.r))
-      lambda = std::max({lambda, std::abs(ex->left_head() - k.s), std::abs(ex->right_head() - k.s)});
+    const auto [implied_l, implied_r] = implied_densities(eos, k, f);
     auto check_side = [&](Real implied, Real base, const char* side) {
       const Real ratio = implied / base;
       const std::string where = fmt::format("{} ({} side: {:.6g})", describe(k), side, implied);
@@ -326,8 +340,8 @@ CheckResult check_positivity(const RiemannSolver& solver) {
         min_where = where;
       }
     };
-    check_side(k.l.rho - (f.mass - k.l.rho * (k.l.u - k.s)) / lambda, k.l.rho, "left");
-    check_side(k.r.rho - (k.r.rho * (k.r.u - k.s) - f.mass) / lambda, k.r.rho, "right");
+    check_side(implied_l, k.l.rho, "left");
+    check_side(implied_r, k.r.rho, "right");
   }
   const bool pass = non_finite == 0 && unsolved == 0 && negative == 0;
   return {"", pass,
@@ -345,86 +359,235 @@ CheckResult check_positivity(const RiemannSolver& solver) {
 
 CheckResult check_batch(const RiemannSolver& solver) {
   const Tait& eos = solver.eos();
+  constexpr std::size_t none = RiemannResult::none;
   std::vector<Case> cases = strong_cases(eos);
   const std::vector<Case> general = with_rays(eos, general_states(eos));
   cases.insert(cases.end(), general.begin(), general.end());
-  const std::size_t n = cases.size();
-  std::vector<Real> rl(n), ul(n), rr(n), ur(n), s(n), m(n, nan), mom(n, nan);
-  for (std::size_t i = 0; i < n; ++i) {
-    rl[i] = cases[i].l.rho;
-    ul[i] = cases[i].l.u;
-    rr[i] = cases[i].r.rho;
-    ur[i] = cases[i].r.u;
-    s[i] = cases[i].s;
-  }
-  RiemannBatch b{n, rl.data(), ul.data(), rr.data(), ur.data(), s.data(), m.data(), mom.data()};
-  const RiemannResult res = solver.solve(b);
+  // A batch of the cases each solved on its own, whose result must be the sentinel.
+  std::vector<Case> solved;
+  for (const Case& k : cases)
+    if (solve_one(solver, k).ok) solved.push_back(k);
+  struct Arrays {
+    std::vector<Real> rl, ul, rr, ur, s, m, mom;
+    explicit Arrays(const std::vector<Case>& cs) {
+      for (const Case& c : cs) {
+        rl.push_back(c.l.rho);
+        ul.push_back(c.l.u);
+        rr.push_back(c.r.rho);
+        ur.push_back(c.r.u);
+        s.push_back(c.s);
+      }
+      m.assign(cs.size(), nan);
+      mom.assign(cs.size(), nan);
+    }
+    RiemannResult solve(const RiemannSolver& sv) {
+      return sv.solve({rl.size(), rl.data(), ul.data(), rr.data(), ur.data(), s.data(), m.data(), mom.data()});
+    }
+  };
+  Arrays all(cases), good(solved);
+  const RiemannResult res = all.solve(solver);
+  const RiemannResult res_good = good.solve(solver);
+  const RiemannResult res_empty = solver.solve(RiemannBatch{});
   Worst diff;
-  std::size_t first_failed = std::numeric_limits<std::size_t>::max();
-  for (std::size_t i = 0; i < n; ++i) {
+  std::size_t first_failed = none;
+  for (std::size_t i = 0; i < cases.size(); ++i) {
     const RiemannFlux f = solve_one(solver, cases[i]);
-    if (!f.ok && first_failed == std::numeric_limits<std::size_t>::max()) first_failed = i;
+    if (!f.ok && first_failed == none) first_failed = i;
     const Floors fl = floors(eos, cases[i]);
-    diff.update(std::max(rel(m[i], f.mass, fl.mass), rel(mom[i], f.momentum, fl.momentum)),
+    diff.update(std::max(rel(all.m[i], f.mass, fl.mass), rel(all.mom[i], f.momentum, fl.momentum)),
                 describe(cases[i]));
   }
   constexpr Real tol = 1e-14;
-  const bool pass = diff.within(tol) && res.failed == first_failed;
-  auto idx = [](std::size_t i) {
-    return i == std::numeric_limits<std::size_t>::max() ? std::string("none") : std::to_string(i);
-  };
+  const bool pass = diff.within(tol) && res.failed == first_failed && res_good.failed == none &&
+                    res_good.ok() && res_empty.failed == none;
+  auto idx = [](std::size_t i) { return i == none ? std::string("none") : std::to_string(i); };
   return {"", pass,
           fmt::format("one batch of {} interfaces vs one-interface calls: max rel. difference "
-                      "{:.3e} at {} (tol {:.0e}); first failing index reported {}, expected {}",
-                      n, diff.err, diff.where, tol, idx(res.failed), idx(first_failed))};
+                      "{:.3e} at {} (tol {:.0e}); first failing index reported {}, expected {}; "
+                      "batch of the {} solved ones reports {}, empty batch {} (expected none = "
+                      "RiemannResult::none, not n)",
+                      cases.size(), diff.err, diff.where, tol, idx(res.failed), idx(first_failed),
+                      solved.size(), idx(res_good.failed), idx(res_empty.failed))};
+}
+
+// Weak waves: the errors a solver's accuracy class entitles it to. eps = |drho|/rho +
+// |du|/c (rho, c the larger of the two sides); errors of both fluxes against the exact
+// flux, in units of rho c (mass) and rho c^2 (momentum), the larger side's. Judged
+// (measured maxima over the cases below, mass / momentum, default fluid):
+//   exact         err <= 1e-12        exact 0 / 0 (the reference is the same ExactRiemann):
+//                                     room for an independent exact solver's round-off
+//   second order  err / eps^2 <= 2    hll 0.87 / 0.64, linearized (both variants) 0.25 /
+//                                     0.51, roe 0.13 / 0.25, two-rarefaction template
+//                                     6e-5 / 8e-5 (it is O(eps^3)): margin 2.3 over hll
+//   first order   err / eps <= 1      rusanov 0.50 / 0.51: margin 2
+// Two amplitudes, 1e-3 and 1e-4: a first-order error read as second order is 1e3 to 1e4
+// times its tolerance, a second-order one read as exact 1e4 times, so a solver cannot
+// pass a class stricter than its own. Rays are kept |s - (u -+ c)| >= c/2 away from the acoustic waves: inside a
+// weak fan (width O(eps c)) any solver without the fan is O(eps) off, and Roe's entropy
+// fix acts near the sonic rays.
+struct AccuracyRule {
+  int power;  ///< err is divided by eps^power
+  Real tol;
+};
+AccuracyRule accuracy_rule(RiemannAccuracy a) {
+  switch (a) {
+    case RiemannAccuracy::exact: return {0, 1e-12};
+    case RiemannAccuracy::second_order: return {2, 2.0};
+    case RiemannAccuracy::first_order: return {1, 1.0};
+  }
+  return {0, 0.0};
 }
 
 CheckResult check_weak_waves(const RiemannSolver& solver) {
   const Tait& eos = solver.eos();
-  constexpr Real tol = 1e-3;
-  Worst momentum, mass;
+  const RiemannAccuracy cls = solver.accuracy();
+  const AccuracyRule rule = accuracy_rule(cls);
+  const std::vector<Real> amplitudes = {1e-3, 1e-4};
+  Worst mass, momentum;  // err / eps^power
+  std::vector<Worst> raw_mass(amplitudes.size()), raw_momentum(amplitudes.size());  // err
   int n = 0, failed = 0;
   std::string failed_where;
-  for (Real base : {eos.rho0, 1.05 * eos.rho0, eos.density(1e9)}) {
-    const Real c = eos.sound_speed(base);
-    const Real du = 1e-4 * c;  // the velocity jump of an acoustic wave of the same strength
-    std::vector<Case> cases;
-    for (Real u : {0.0, 20.0, -35.0}) {
-      cases.push_back({{1.0001 * base, u}, {base, u}, u, "density ratio 1.0001, s = u"});
-      cases.push_back({{base, u}, {1.0001 * base, u}, u, "density ratio 1/1.0001, s = u"});
-      cases.push_back({{base, u - 0.5 * du}, {base, u + 0.5 * du}, u,
-                       "velocity jump 1e-4 c (expansion), s = u"});
-      cases.push_back({{base, u + 0.5 * du}, {base, u - 0.5 * du}, u,
-                       "velocity jump 1e-4 c (compression), s = u"});
-    }
-    cases.push_back({{1.0001 * base, 0.0}, {base, 0.0}, 0.0, "density ratio 1.0001 at rest, s = 0"});
-    cases.push_back({{base, -0.5 * du}, {base, 0.5 * du}, 0.0, "velocity jump 1e-4 c at rest, s = 0"});
-    for (const Case& k : cases) {
-      const auto ex = ExactRiemann::solve(eos, k.l, k.r);
-      if (!ex) throw std::logic_error("weak-wave case without an exact solution: " + describe(k));
-      const RiemannFlux ref = physical_flux(eos, ex->sample(k.s), k.s);
-      const RiemannFlux f = solve_one(solver, k);
-      ++n;
-      if (!f.ok) {
-        ++failed;
-        failed_where = describe(k);
-        continue;
+  for (std::size_t ia = 0; ia < amplitudes.size(); ++ia) {
+    const Real amp = amplitudes[ia];
+    for (Real base : {eos.rho0, 1.05 * eos.rho0, eos.density(1e9)}) {
+      const Real c = eos.sound_speed(base);
+      const Real du = amp * c;  // the velocity jump of an acoustic wave of the same strength
+      const std::string ratio = fmt::format("density ratio {}", 1.0 + amp);
+      const std::string jump = fmt::format("velocity jump {:g} c", amp);
+      for (Real u : {0.0, 20.0, -35.0}) {
+        const std::vector<Case> shapes = {
+            {{(1.0 + amp) * base, u}, {base, u}, 0, ratio},
+            {{base, u}, {(1.0 + amp) * base, u}, 0, "inverse " + ratio},
+            {{base, u - 0.5 * du}, {base, u + 0.5 * du}, 0, jump + " (expansion)"},
+            {{base, u + 0.5 * du}, {base, u - 0.5 * du}, 0, jump + " (compression)"},
+        };
+        const std::vector<std::pair<Real, const char*>> rays = {
+            {u, "s = u"},           {0.0, "s = 0"},           {u - 0.5 * c, "s = u - c/2"},
+            {u + 0.5 * c, "s = u + c/2"}, {u - 1.5 * c, "s = u - 1.5 c"}, {u + 2.0 * c, "s = u + 2 c"}};
+        for (const Case& shape : shapes)
+          for (const auto& [ray, ray_name] : rays) {
+            Case k = shape;
+            k.s = ray;
+            k.label = shape.label + ", " + ray_name;
+            const auto ex = ExactRiemann::solve(eos, k.l, k.r);
+            if (!ex) throw std::logic_error("weak-wave case without an exact solution: " + describe(k));
+            const RiemannFlux ref = physical_flux(eos, ex->sample(k.s), k.s);
+            const RiemannFlux f = solve_one(solver, k);
+            ++n;
+            if (!f.ok) {
+              ++failed;
+              failed_where = describe(k);
+              continue;
+            }
+            Real rho = 0, cs = 0;
+            for (const RiemannState& q : {k.l, k.r}) {
+              rho = std::max(rho, q.rho);
+              cs = std::max(cs, eos.sound_speed(q.rho));
+            }
+            const Real eps = std::abs(k.r.rho - k.l.rho) / rho + std::abs(k.r.u - k.l.u) / cs;
+            const Real em = std::abs(f.mass - ref.mass) / (rho * cs);
+            const Real eM = std::abs(f.momentum - ref.momentum) / (rho * cs * cs);
+            const Real scale = std::pow(eps, rule.power);
+            raw_mass[ia].update(em, describe(k));
+            raw_momentum[ia].update(eM, describe(k));
+            mass.update(em / scale, describe(k));
+            momentum.update(eM / scale, describe(k));
+          }
       }
-      momentum.update(rel(f.momentum, ref.momentum, 0.0), describe(k));
-      mass.update(rel(f.mass, ref.mass, floors(eos, k).mass), describe(k));
     }
   }
-  const bool pass = failed == 0 && momentum.within(tol);
+  const bool pass = failed == 0 && mass.within(rule.tol) && momentum.within(rule.tol);
+  const char* measure = rule.power == 0 ? "err" : rule.power == 1 ? "err / eps" : "err / eps^2";
+  std::string raw;
+  for (std::size_t ia = 0; ia < amplitudes.size(); ++ia)
+    raw += fmt::format("; at eps = {:.0e}: err mass {:.3e}, momentum {:.3e}", amplitudes[ia], raw_mass[ia].err,
+                       raw_momentum[ia].err);
   return {"", pass,
-          fmt::format("{} weak waves (density ratio 1.0001 or velocity jump 1e-4 c; base "
-                      "rho0, 1.05 rho0, 1 GPa; Lagrangian s = u and Eulerian at rest) vs the "
-                      "exact flux: max rel. momentum error {:.3e} at {} (tol {:.0e}); max mass "
-                      "error (not checked) {:.3e} at {}; not ok: {}{}",
-                      n, momentum.err, momentum.where, tol, mass.err, mass.where, failed,
-                      failed ? " (" + failed_where + ")" : "")};
+          fmt::format("accuracy class {} (declared by accuracy()): {} <= {:g} for both fluxes; "
+                      "{} weak waves (density ratio 1 + eps or velocity jump eps c, eps = 1e-3 "
+                      "and 1e-4; base rho0, 1.05 rho0, 1 GPa; u = 0, 20, -35 m/s; rays s = u, 0, "
+                      "u -+ c/2, u - 1.5 c, u + 2 c) vs the exact flux, err in units of rho c "
+                      "(mass) and rho c^2 (momentum): max {} mass {:.3e} at {}; momentum {:.3e} "
+                      "at {}{}; not ok: {}{}",
+                      to_string(cls), measure, rule.tol, n, measure, mass.err, mass.where, momentum.err,
+                      momentum.where, raw, failed, failed ? " (" + failed_where + ")" : "")};
 }
 
-// NUMERICS.md section 4, seed shock tube.
+// Beyond the vacuum threshold, on every ray: ok = false with vacuum_flux()'s values, or,
+// for a solver that declares runs_through_vacuum(), ok = true with finite fluxes whose
+// implied densities stay positive. Wherever a strong case (positivity's set) is not
+// solved, the outputs must be the vacuum values too.
+CheckResult check_vacuum(const RiemannSolver& solver) {
+  const Tait& eos = solver.eos();
+  const Real r0 = eos.rho0, g1 = eos.density(1e9);
+  const Real dv = vacuum_du(eos, r0, r0), dva = vacuum_du(eos, 1.1 * r0, r0), dvg = vacuum_du(eos, g1, r0);
+  const bool through = solver.runs_through_vacuum();
+  const std::vector<Case> states = {
+      {{r0, -0.525 * dv}, {r0, 0.525 * dv}, 0, "1.05 x vacuum du"},
+      {{r0, -0.75 * dv}, {r0, 0.75 * dv}, 0, "1.5 x vacuum du"},
+      {{1.1 * r0, -0.3 * 1.2 * dva}, {r0, 0.7 * 1.2 * dva}, 0, "asymmetric, 1.2 x vacuum du"},
+      {{g1, -0.5 * 1.1 * dvg}, {r0, 0.5 * 1.1 * dvg}, 0, "1 GPa | rho0, 1.1 x vacuum du"},
+      {{r0, 300.0 - 0.55 * dv}, {r0, 300.0 + 0.55 * dv}, 0, "1.1 x vacuum du, moving at 300 m/s"},
+  };
+  int n = 0, wrong_ok = 0, wrong_values = 0, non_finite = 0, negative = 0, n_failed = 0;
+  std::string wrong_ok_where, wrong_values_where, non_finite_where, negative_where;
+  auto values = [](const Case& k, const RiemannFlux& f) {
+    return fmt::format("{} -> ok = {}, ({}, {})", describe(k), f.ok, f.mass, f.momentum);
+  };
+  auto check_failed = [&](const Case& k, const RiemannFlux& f) {
+    ++n_failed;
+    if (!is_vacuum_flux(eos, f)) {
+      ++wrong_values;
+      wrong_values_where = values(k, f);
+    }
+  };
+  for (const Case& c : states)
+    for (Real ray : {0.0, 0.5 * (c.l.u + c.r.u), 0.5 * eos.c0, -0.5 * eos.c0, -2.5 * eos.c0, 2.5 * eos.c0}) {
+      Case k = c;
+      k.s = ray;
+      const RiemannFlux f = solve_one(solver, k);
+      ++n;
+      if (!finite(f)) {
+        ++non_finite;
+        non_finite_where = values(k, f);
+      }
+      if (f.ok != through) {
+        ++wrong_ok;
+        wrong_ok_where = values(k, f);
+      }
+      if (!f.ok) {
+        check_failed(k, f);
+      } else if (through) {
+        const auto [il, ir] = implied_densities(eos, k, f);
+        if (!(il > 0.0) || !(ir > 0.0)) {
+          ++negative;
+          negative_where = fmt::format("{} (implied densities {:.6g}, {:.6g})", describe(k), il, ir);
+        }
+      }
+    }
+  int n_strong = 0;
+  for (const Case& k : strong_cases(eos)) {
+    const RiemannFlux f = solve_one(solver, k);
+    ++n_strong;
+    if (!f.ok) check_failed(k, f);
+  }
+  const bool pass = wrong_ok == 0 && wrong_values == 0 && non_finite == 0 && negative == 0;
+  return {"", pass,
+          fmt::format("{} cases beyond the vacuum threshold u_R - u_L >= 2 (c_L + c_R)/(gamma - 1) "
+                      "(1.05-1.5 x, rho0 to 1 GPa, moving; rays 0, mean u, -+c0/2, -+2.5 c0): "
+                      "runs_through_vacuum() = {}, so ok = {} required there{}; every interface "
+                      "not solved (among these and {} strong cases: {}) must give mass 0, "
+                      "momentum -B = {:.6g}; wrong ok: {}{}; other values: {}{}; non-finite: {}{}{}",
+                      n, through, through, through ? " with positive implied densities" : "", n_strong,
+                      n_failed, -eos.B(), wrong_ok, wrong_ok ? " (" + wrong_ok_where + ")" : "", wrong_values,
+                      wrong_values ? " (" + wrong_values_where + ")" : "", non_finite,
+                      non_finite ? " (" + non_finite_where + ")" : "",
+                      through ? fmt::format("; implied density <= 0: {}{}", negative,
+                                            negative ? " (" + negative_where + ")" : "")
+                              : std::string())};
+}
+
+// docs/theory.md §9.1, seed shock tube.
 constexpr Real ref_rho_star = 1052.3324349;
 constexpr Real ref_u_star = 80.0609390;
 constexpr Real ref_p_star = 1.28891232e8;
@@ -481,6 +644,7 @@ std::vector<CheckResult> check_riemann(const RiemannSolver& solver, const std::s
   out.push_back(run_check("positivity", [&] { return check_positivity(solver); }));
   out.push_back(run_check("batch-consistency", [&] { return check_batch(solver); }));
   out.push_back(run_check("weak-waves-vs-exact", [&] { return check_weak_waves(solver); }));
+  out.push_back(run_check("vacuum-contract", [&] { return check_vacuum(solver); }));
   if (name == "exact") {
     out.push_back(run_check("exact-reference", [&] { return check_exact_reference(solver); }));
     out.push_back(run_check("exact-vacuum", [&] { return check_exact_vacuum(solver); }));

@@ -7,12 +7,14 @@
 #include <iostream>
 #include <limits>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "exact/exact_solver.hpp"
 #include "hll/hll.hpp"
 #include "linearized/linearized.hpp"
 #include "pelton/conformance.hpp"
+#include "roe/roe.hpp"
 #include "rusanov/rusanov.hpp"
 
 namespace {
@@ -20,6 +22,7 @@ namespace {
 using pelton::CheckResult;
 using pelton::PointwiseRiemann;
 using pelton::Real;
+using pelton::RiemannAccuracy;
 using pelton::RiemannFlux;
 using pelton::RiemannSolver;
 using pelton::RiemannState;
@@ -146,6 +149,84 @@ class FlippedDissipation final : public PointwiseRiemann<FlippedDissipation> {
   }
 };
 
+// Acoustic (averaged) star state with the mass flux carried by the upwind side's density
+// instead of the star density: consistent, symmetric and Galilean, momentum right, mass
+// off by O(eps c rho) on weak waves (the old weak-wave check looked at momentum only).
+class DonorCellMassFlux final : public PointwiseRiemann<DonorCellMassFlux> {
+ public:
+  explicit DonorCellMassFlux(const Tait& eos) : PointwiseRiemann(eos) {}
+  [[nodiscard]] RiemannAccuracy accuracy() const override { return RiemannAccuracy::second_order; }
+  RiemannFlux flux(RiemannState l, RiemannState r, Real s) const {
+    const Real pl = eos_.pressure(l.rho), pr = eos_.pressure(r.rho);
+    const Real cl = eos_.sound_speed(l.rho), cr = eos_.sound_speed(r.rho);
+    if (pelton::beyond_vacuum(l.u, r.u, cl, cr, eos_.gamma)) return pelton::vacuum_flux(eos_);
+    if (s < l.u - cl) return pelton::physical_flux(eos_, l, s);
+    if (s > r.u + cr) return pelton::physical_flux(eos_, r, s);
+    const Real z = 0.25 * (l.rho + r.rho) * (cl + cr);
+    const Real u = 0.5 * (l.u + r.u) - (pr - pl) / (2.0 * z);
+    const Real p = 0.5 * (pl + pr) - 0.5 * z * (r.u - l.u);
+    if (!(p > -eos_.B())) return pelton::vacuum_flux(eos_);
+    const Real rho = eos_.density(p);
+    const Real donor = u > s ? l.rho : r.rho;
+    return {donor * (u - s), rho * (u - s) * u + p, true};
+  }
+};
+
+// A correct solver that claims a stricter accuracy class than its own.
+template <class Solver>
+class ClaimsStricter final : public RiemannSolver {
+ public:
+  ClaimsStricter(const Solver& solver, RiemannAccuracy claim) : RiemannSolver(solver.eos()), solver_(solver), claim_(claim) {}
+  pelton::RiemannResult solve(const pelton::RiemannBatch& b) const override { return solver_.solve(b); }
+  [[nodiscard]] RiemannAccuracy accuracy() const override { return claim_; }
+  [[nodiscard]] bool runs_through_vacuum() const override { return solver_.runs_through_vacuum(); }
+
+ private:
+  Solver solver_;
+  RiemannAccuracy claim_;
+};
+
+// Exact where a solution exists; beyond the vacuum threshold some other answer.
+enum class VacuumAnswer {
+  nan,           ///< ok = false with NaN fluxes
+  zero,          ///< ok = false with (0, 0): the plugin guide's old advice
+  rusanov_ok,    ///< ok = true with the Rusanov flux, without declaring runs_through_vacuum()
+};
+class BadVacuum final : public PointwiseRiemann<BadVacuum> {
+ public:
+  BadVacuum(const Tait& eos, VacuumAnswer answer) : PointwiseRiemann(eos), exact_(eos), rusanov_(eos), answer_(answer) {}
+  RiemannFlux flux(RiemannState l, RiemannState r, Real s) const {
+    const RiemannFlux f = exact_.flux(l, r, s);
+    if (f.ok) return f;
+    switch (answer_) {
+      case VacuumAnswer::nan: return {std::nan(""), std::nan(""), false};
+      case VacuumAnswer::zero: return {0.0, 0.0, false};
+      case VacuumAnswer::rusanov_ok: return rusanov_.flux(l, r, s);
+    }
+    return f;
+  }
+
+ private:
+  Exact exact_;
+  Rusanov rusanov_;
+  VacuumAnswer answer_;
+};
+
+// Exact fluxes, but its batch reports failed = n when every interface was solved (what
+// riemann.hpp's comment once said) instead of RiemannResult::none.
+class FailedIsN final : public RiemannSolver {
+ public:
+  explicit FailedIsN(const Tait& eos) : RiemannSolver(eos), exact_(eos) {}
+  pelton::RiemannResult solve(const pelton::RiemannBatch& b) const override {
+    pelton::RiemannResult r = exact_.solve(b);
+    if (r.ok()) r.failed = b.n;
+    return r;
+  }
+
+ private:
+  Exact exact_;
+};
+
 TEST(RiemannConformance, ConsistencyFailsWithoutTheFrameShift) {
   expect_fails(NoFrameShift(water), "no-frame-shift", "consistency");
 }
@@ -183,6 +264,65 @@ TEST(RiemannConformance, WeakWaveAgreementFailsForFlippedDissipation) {
   expect_fails(FlippedDissipation(water), "flipped-dissipation", "weak-waves-vs-exact");
 }
 
+TEST(RiemannConformance, BatchConsistencyFailsWhenNoFailureIsReportedAsN) {
+  expect_fails(FailedIsN(water), "failed-is-n", "batch-consistency");
+}
+
+TEST(RiemannConformance, WeakWaveAgreementFailsOnAWrongMassFluxWithTheRightMomentum) {
+  const DonorCellMassFlux solver(water);
+  expect_fails(solver, "donor-cell-mass", "weak-waves-vs-exact");
+  // Consistency, symmetry and the vacuum contract cannot see it (Galilean consistency does,
+  // through M' = M + a m on strong waves; on weak waves only the mass half of this check).
+  const auto all = pelton::check_riemann(solver, "donor-cell-mass");
+  for (const char* check : {"consistency", "mirror-symmetry", "positivity", "vacuum-contract"})
+    EXPECT_TRUE(result(all, check).passed) << check << ": " << result(all, check).detail;
+  EXPECT_NE(result(all, "weak-waves-vs-exact").detail.find("accuracy class second-order"), std::string::npos);
+}
+
+TEST(RiemannConformance, WeakWaveAgreementFailsForASolverClaimingAStricterClass) {
+  // Rusanov is first order: claiming second order fails, its own class passes.
+  expect_fails(ClaimsStricter<Rusanov>(Rusanov(water), RiemannAccuracy::second_order), "rusanov-as-second",
+               "weak-waves-vs-exact");
+  EXPECT_TRUE(result(pelton::check_riemann(Rusanov(water), "rusanov"), "weak-waves-vs-exact").passed);
+  // Second-order solvers claiming exact (the default of a solver that declares nothing).
+  expect_fails(ClaimsStricter<Hll>(Hll(water), RiemannAccuracy::exact), "hll-as-exact", "weak-waves-vs-exact");
+  expect_fails(ClaimsStricter<Roe>(Roe(water, 0.1), RiemannAccuracy::exact), "roe-as-exact", "weak-waves-vs-exact");
+}
+
+TEST(RiemannConformance, VacuumContractFailsOnNanBeyondTheThreshold) {
+  expect_fails(BadVacuum(water, VacuumAnswer::nan), "nan-vacuum", "vacuum-contract");
+}
+
+TEST(RiemannConformance, VacuumContractFailsOnZeroFluxesBeyondTheThreshold) {
+  expect_fails(BadVacuum(water, VacuumAnswer::zero), "zero-vacuum", "vacuum-contract");
+}
+
+TEST(RiemannConformance, VacuumContractFailsOnOkTrueBeyondTheThreshold) {
+  expect_fails(BadVacuum(water, VacuumAnswer::rusanov_ok), "ok-beyond-vacuum", "vacuum-contract");
+}
+
+TEST(RiemannConformance, VacuumContractFailsWhenAFailedInterfaceHasOtherValues) {
+  // RefusesStrongWaves says ok = false on strong waves but leaves HLL's fluxes there.
+  expect_fails(RefusesStrongWaves(water), "refuses-strong", "vacuum-contract");
+}
+
+TEST(RiemannConformance, InTreeSolversPassTheNewChecksInTheirDeclaredClass) {
+  const Linearized<AcousticVariant::averaged> averaged(water);
+  const Linearized<AcousticVariant::impedance> impedance(water);
+  const Exact exact(water);
+  const Hll hll(water);
+  const Rusanov rusanov(water);
+  const Roe roe(water, 0.1);
+  const std::vector<std::pair<const RiemannSolver*, std::string>> solvers = {
+      {&averaged, "linearized"}, {&impedance, "linearized-impedance"}, {&exact, "exact"},
+      {&hll, "hll"},             {&rusanov, "rusanov"},                 {&roe, "roe"}};
+  for (const auto& [solver, name] : solvers) {
+    const auto all = pelton::check_riemann(*solver, name);
+    for (const auto& r : all) EXPECT_TRUE(r.passed) << name << " " << r.check << ": " << r.detail;
+    std::cout << "  " << name << ": " << result(all, "weak-waves-vs-exact").detail << "\n";
+  }
+}
+
 TEST(RiemannConformance, ExactReferenceFailsForTheAcousticSolver) {
   expect_fails(Linearized<AcousticVariant::averaged>(water), "exact", "exact-reference");
 }
@@ -196,8 +336,8 @@ TEST(RiemannConformance, ExactReferenceFailsForAnotherEquationOfState) {
 }
 
 TEST(RiemannConformance, ExactOnlyChecksRunOnlyForTheSolverNamedExact) {
-  EXPECT_EQ(pelton::check_riemann(Hll(water), "hll").size(), 6u);
-  EXPECT_EQ(pelton::check_riemann(Exact(water), "exact").size(), 8u);
+  EXPECT_EQ(pelton::check_riemann(Hll(water), "hll").size(), 7u);
+  EXPECT_EQ(pelton::check_riemann(Exact(water), "exact").size(), 9u);
 }
 
 }  // namespace

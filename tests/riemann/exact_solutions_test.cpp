@@ -1,4 +1,4 @@
-// Exact reference solutions (core/src/exact.cpp) against NUMERICS.md sections 4 and 6.
+// Exact reference solutions (core/src/exact.cpp) against docs/theory.md §4.3 and §9.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -40,7 +40,7 @@ TEST(ExactRiemann, MatchesReferenceStarStateOfSeedShockTube) {
 TEST(ExactRiemann, WaveSpeedsOfSeedShockTubeMatchReference) {
   const auto r = ExactRiemann::solve(water, {1100.0, 0.0}, {1000.0, 0.0});
   ASSERT_TRUE(r);
-  // Half a unit of the last digit NUMERICS.md prints.
+  // Half a unit of the last digit docs/theory.md §9.1 prints.
   EXPECT_NEAR(r->left_head(), -1929.95, 5e-3);
   EXPECT_NEAR(r->left_tail(), -1609.7062, 5e-5);
   EXPECT_NEAR(r->right_head(), 1609.9141, 5e-5);

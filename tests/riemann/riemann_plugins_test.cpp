@@ -89,7 +89,7 @@ TEST_P(EveryRiemannSolver, PassesEveryConformanceCheck) {
   const auto solver = load(GetParam().name, GetParam().params);
   ASSERT_TRUE(solver);
   const auto results = pelton::check_riemann(*solver, GetParam().name);
-  EXPECT_EQ(results.size(), GetParam().name == "exact" ? 8u : 6u);
+  EXPECT_EQ(results.size(), GetParam().name == "exact" ? 9u : 7u);
   for (const auto& r : results) {
     std::cout << "  " << (r.passed ? "PASS " : "FAIL ") << GetParam().name << " " << GetParam().params
               << " " << r.check << ": " << r.detail << "\n";

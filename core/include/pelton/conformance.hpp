@@ -16,22 +16,28 @@ struct CheckResult {
   std::string detail;  ///< measured values, tolerance
 };
 
-/// Riemann solver contract: consistency (equal states give the physical flux in the
-/// moving frame), mirror symmetry, positivity of the interface density on strong cases
-/// (no NaN), agreement with the exact solver where the solver claims it (`exact` to 1e-7
-/// on the NUMERICS.md reference; others within their documented tolerance on weak waves).
+/// Riemann solver contract (core/include/pelton/riemann.hpp): consistency (equal states
+/// give the physical flux in the moving frame), mirror symmetry, Galilean consistency,
+/// positivity of the interface density on strong cases (no NaN), batch = one-interface
+/// calls with the first failing index or RiemannResult::none, weak waves vs the exact flux
+/// (mass and momentum) within the tolerance of the class the solver declares by
+/// accuracy() (exact: 1e-12; second order: 2 eps^2; first order: 1 eps, in units of rho c
+/// and rho c^2), and the vacuum contract (beyond the vacuum threshold ok = false with mass
+/// 0 and momentum -B, unless runs_through_vacuum(); the same values wherever ok = false).
+/// For the solver named `exact`, also the docs/theory.md §9.1 reference to 1e-7 and the
+/// vacuum threshold itself.
 std::vector<CheckResult> check_riemann(const RiemannSolver& solver, const std::string& name);
 
 /// Kernel contract in 1D, 2D and 3D: integrates to 1, derivative matches finite
 /// differences, compact support, non-negative, monotone non-increasing. With
 /// h_over_dx > 0 (pass the schema default of the kernel's `h_over_dx`), also the first
 /// moment M1 = sum_j w_j (x_j - x_i) dW/dx_i on a uniform 1D lattice, |M1 - 1| <= 5e-3
-/// (NUMERICS.md section 2).
+/// (docs/theory.md §2.6).
 std::vector<CheckResult> check_kernel(const Kernel& kernel, const std::string& name,
                                       Real h_over_dx = 0);
 
 /// M1 = sum_j w_j (x_j - x_i) dW/dx_i on a uniform 1D lattice (dx = 1, h = h_over_dx);
-/// 1 for an exact discrete derivative of linear fields, see NUMERICS.md section 2.
+/// 1 for an exact discrete derivative of linear fields, see docs/theory.md §2.6.
 [[nodiscard]] Real lattice_first_moment(const Kernel& kernel, Real h_over_dx);
 
 /// Interpolator contract on scattered points in 1D (and 2D): reproduces polynomials up to

@@ -9,6 +9,33 @@
 // where E is the state sampled on the ray x/t = s. For HLL-type solvers these are the
 // frame-shifted approximate fluxes F - s U. Tangential momentum is upwinded by the caller
 // with the sign of mass_flux.
+// docs/theory.md §4.1 (paper eq. 4: F = F_E - v0 Phi); vacuum: §4.8.
+//
+// Vacuum: the one contract for an interface a solver cannot solve (RiemannFlux::ok,
+// RiemannResult, RiemannSolver::solve and runs_through_vacuum() below refer to it).
+//  - Threshold: u_R - u_L >= 2 (c_L + c_R) / (gamma - 1) (beyond_vacuum()). There even two
+//    rarefactions down to rho = 0 cannot absorb the divergence: the exact solution has a
+//    vacuum region, which the model (no vapour phase) does not have.
+//  - An interface that is not solved is reported with ok = false and the outputs of
+//    vacuum_flux(): mass flux 0, momentum flux -B, on every ray s. These are the fluxes of
+//    the model's vacuum state itself (rho = 0, p(0) = -B), the limit of the exact flux as
+//    u_R - u_L rises to the threshold (rho* -> 0, p* -> -B). Why these values: the callers
+//    (sph-ale, fv) stop the run with a diagnostic when a batch fails, but the outputs
+//    exist before they look (sph-ale adds its block's fluxes into dudt first; a failed
+//    state is written and rolled back). So they must be finite (no NaN into sums, dumps or
+//    a trapping FPU), fixed (the selftest compares them), and harmless: (0, -B) continues
+//    the solution at the threshold instead of jumping (zero momentum flux would be a
+//    pressure jump of B, 3e8 Pa in water), is no larger than fluxes returned just below
+//    the threshold, and moves no mass.
+//  - Every solver reports ok = false at and beyond the threshold, whatever the ray, unless
+//    it declares runs_through_vacuum(): a flux that needs no sampled state there and keeps
+//    the implied densities of a first-order update positive (hll, rusanov, roe; the
+//    selftest checks it on these cases). It returns its flux with ok = true there, and the
+//    domain stops once a density falls below Tait::vacuum_density(). Any
+//    solver may also report vacuum below the threshold where its own approximate star
+//    state does not exist (the acoustic star pressure falls to -B from u_R - u_L of about
+//    2 c / gamma), but not on strong waves away from vacuum (`pelton selftest`,
+//    positivity).
 #include <cstddef>
 #include <limits>
 #include <string>
@@ -39,23 +66,67 @@ struct RiemannState {
 struct RiemannFlux {
   Real mass;
   Real momentum;
-  bool ok = true;  ///< false: no physical solution (vacuum / cavitation)
+  /// false: not solved (see "Vacuum" above); then mass = 0 and momentum = -B (vacuum_flux()).
+  bool ok = true;
 };
 
-/// Result of a batch: `failed == n` when every interface was solved.
+/// Result of a batch: `failed` is the index of the first interface with ok = false, or
+/// RiemannResult::none (SIZE_MAX, not n) when every interface was solved. The sentinel does
+/// not depend on n, so the results of slices of a batch merge by offset and min
+/// (solve_in_slices()).
 struct RiemannResult {
-  std::size_t failed = std::numeric_limits<std::size_t>::max();  ///< first failing index
-  [[nodiscard]] bool ok() const { return failed == std::numeric_limits<std::size_t>::max(); }
+  static constexpr std::size_t none = std::numeric_limits<std::size_t>::max();
+  std::size_t failed = none;  ///< first failing index, or none
+  [[nodiscard]] bool ok() const { return failed == none; }
 };
+
+/// u_R - u_L at or beyond the vacuum threshold 2 (c_L + c_R) / (gamma - 1) (the test of
+/// ExactRiemann::solve, operation for operation).
+[[nodiscard]] inline bool beyond_vacuum(Real u_l, Real u_r, Real c_l, Real c_r, Real gamma) {
+  return u_r - u_l >= 2.0 * (c_l + c_r) / (gamma - 1.0);
+}
+
+/// The outputs of an interface that is not solved: the flux of the vacuum state
+/// (rho = 0, p = -B), with ok = false. See "Vacuum" above for why.
+template <class Eos>
+[[nodiscard]] inline RiemannFlux vacuum_flux(const Eos& eos) {
+  return {0.0, -eos.B(), false};
+}
+
+/// How close a solver's flux is to the exact (Godunov) flux on a weak wave of strength
+/// eps = |rho_R - rho_L| / rho + |u_R - u_L| / c, on rays away from the acoustic ones
+/// (|s - (u -+ c)| >= c/2): what `pelton selftest` (weak-waves-vs-exact) holds it to. The
+/// errors are those of both fluxes, in units of rho c (mass) and rho c^2 (momentum).
+enum class RiemannAccuracy {
+  exact,         ///< the exact flux to round-off (exact)
+  second_order,  ///< error O(eps^2): a linearised star state (linearized, roe, hll: two
+                 ///< waves only, see hll.hpp; the two-rarefaction template is O(eps^3))
+  first_order,   ///< error O(eps): one dissipation speed for both waves (rusanov)
+};
+[[nodiscard]] inline const char* to_string(RiemannAccuracy a) {
+  switch (a) {
+    case RiemannAccuracy::exact: return "exact";
+    case RiemannAccuracy::second_order: return "second-order";
+    case RiemannAccuracy::first_order: return "first-order";
+  }
+  return "?";
+}
 
 class RiemannSolver {
  public:
   static constexpr Category category = Category::riemann;
   explicit RiemannSolver(const Tait& eos) : eos_(eos) {}
   virtual ~RiemannSolver() = default;
-  /// Solve every interface of the batch. On an unsolvable interface (vacuum), fill the
-  /// outputs of the others and report the first failing index.
+  /// Solve every interface of the batch: fill the outputs of all n (those not solved with
+  /// vacuum_flux()'s values) and return the index of the first one not solved, or
+  /// RiemannResult::none. See "Vacuum" above.
   virtual RiemannResult solve(const RiemannBatch& batch) const = 0;
+  /// The accuracy class the selftest judges the solver by. The default is the strictest:
+  /// a solver that does not say is held to the exact flux; override it to claim less.
+  [[nodiscard]] virtual RiemannAccuracy accuracy() const { return RiemannAccuracy::exact; }
+  /// true: beyond the vacuum threshold the flux stays positive and is returned with
+  /// ok = true (see "Vacuum" above); false (default): those interfaces are reported failed.
+  [[nodiscard]] virtual bool runs_through_vacuum() const { return false; }
   [[nodiscard]] const Tait& eos() const { return eos_; }
 
  protected:

@@ -1,5 +1,5 @@
 #pragma once
-// Linearised (acoustic) Riemann solver of the SPH-ALE literature (NUMERICS.md section 4).
+// Linearised (acoustic) Riemann solver of the SPH-ALE literature (docs/theory.md §4.2).
 // The star state comes from the acoustic approximation; its density is rho_E = rho(p_E)
 // from the Tait EOS (not a linearised density), so the sampled state lies on the EOS and
 // equal states return the physical flux exactly.
@@ -21,6 +21,7 @@ template <AcousticVariant V>
 class Linearized final : public RiemannSolver {
  public:
   explicit Linearized(const Tait& eos) : RiemannSolver(eos) {}
+  [[nodiscard]] RiemannAccuracy accuracy() const override { return RiemannAccuracy::second_order; }
 
   RiemannResult solve(const RiemannBatch& b) const override {
     // Water's gamma = 7 with the powers fixed at compile time; any other gamma through
@@ -96,7 +97,9 @@ class Linearized final : public RiemannSolver {
       positive = positive & (z > 0);
       dz = eos.newton_step(z, g, y, inv_g);
       z -= dz;
-      const bool settled = left | right | ((p_e > -B) & (y > 0) & positive & Tait::newton_converged(dz, z));
+      const bool solvable = !beyond_vacuum(ul, ur, c_l, c_r, gamma);  // else vacuum on every ray
+      const bool settled =
+          solvable & (left | right | ((p_e > -B) & (y > 0) & positive & Tait::newton_converged(dz, z)));
       // Two-way selects of values computed above: GCC if-converts those into blends.
       const Real rho_e = rho0 * z;
       const Real rho_o = right ? rr : rho_e, u_o = right ? ur : u_e, p_o = right ? p_r : p_e;
@@ -120,6 +123,8 @@ class Linearized final : public RiemannSolver {
   [[nodiscard]] static RiemannFlux flux_of(const Eos& eos, RiemannState l, RiemannState r, Real s) {
     const Real p_l = eos.pressure(l.rho), p_r = eos.pressure(r.rho);
     const Real c_l = eos.sound_speed(l.rho), c_r = eos.sound_speed(r.rho);
+    // At and beyond the vacuum threshold no ray is solved (riemann.hpp, "Vacuum").
+    if (beyond_vacuum(l.u, r.u, c_l, c_r, eos.gamma)) return vacuum_flux(eos);
     Real u_e, p_e;
     star(l.rho, l.u, r.rho, r.u, p_l, p_r, c_l, c_r, u_e, p_e);
     // Wave selection on the ray x/t = s: outside the acoustic fan the upwind state.
@@ -132,8 +137,8 @@ class Linearized final : public RiemannSolver {
       return {m, m * r.u + p_r, true};
     }
     // The acoustic star pressure has no floor: below -B (tension beyond the vacuum
-    // density) no state exists. Report it with finite vacuum values.
-    if (!(p_e > -eos.B())) return {0.0, -eos.B(), false};
+    // density) no state exists. Report it with the vacuum values.
+    if (!(p_e > -eos.B())) return vacuum_flux(eos);
     // The EOS expanded about the left state to second order is close to rho(p_e) (third
     // order in p_e - p_l): a good start for the Newton iteration that replaces a pow.
     const Real rho_e = eos.density_near(p_e, Tait::density_taylor(eos.gamma, l.rho, p_l, c_l, p_e));

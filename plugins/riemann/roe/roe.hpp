@@ -1,6 +1,7 @@
 #pragma once
 // Roe solver for the barotropic system, in the frame of the moving interface, with
 // Harten's entropy fix.
+// docs/theory.md §4.6.
 //
 // Roe matrix: u~ = (sqrt(rho_L) u_L + sqrt(rho_R) u_R) / (sqrt(rho_L) + sqrt(rho_R)),
 // c~^2 = (p_R - p_L) / (rho_R - rho_L) (the secant of the EOS, so that
@@ -18,6 +19,12 @@ class Roe final : public PointwiseRiemann<Roe> {
  public:
   /// `entropy_fix` = delta / c~ of Harten's fix (0 disables it).
   Roe(const Tait& eos, Real entropy_fix) : PointwiseRiemann<Roe>(eos), fix_(entropy_fix) {}
+  /// A linearisation: O(eps^2) on weak waves away from the sonic rays (where the entropy
+  /// fix adds O(entropy_fix eps)).
+  [[nodiscard]] RiemannAccuracy accuracy() const override { return RiemannAccuracy::second_order; }
+  /// No sampled state to lose: beyond the vacuum threshold it returns its flux with
+  /// ok = true and the domain stops at Tait::vacuum_density() (stability_tests, Cavitation).
+  [[nodiscard]] bool runs_through_vacuum() const override { return true; }
 
   [[nodiscard]] RiemannFlux flux(RiemannState l, RiemannState r, Real s) const {
     const Real p_l = eos_.pressure(l.rho), p_r = eos_.pressure(r.rho);

@@ -1,5 +1,6 @@
 #pragma once
 // Rusanov (local Lax-Friedrichs) flux in the frame of the moving interface.
+// docs/theory.md §4.5.
 #include <algorithm>
 #include <cmath>
 
@@ -10,6 +11,10 @@ namespace pelton::riemann {
 class Rusanov final : public PointwiseRiemann<Rusanov> {
  public:
   explicit Rusanov(const Tait& eos) : PointwiseRiemann<Rusanov>(eos) {}
+  [[nodiscard]] RiemannAccuracy accuracy() const override { return RiemannAccuracy::first_order; }
+  /// Positive through cavitation (riemann_solver_tests, PositiveSolver): ok = true beyond
+  /// the vacuum threshold, the domain stops at Tait::vacuum_density().
+  [[nodiscard]] bool runs_through_vacuum() const override { return true; }
 
   [[nodiscard]] RiemannFlux flux(RiemannState l, RiemannState r, Real s) const {
     const Real c_l = eos_.sound_speed(l.rho), c_r = eos_.sound_speed(r.rho);

@@ -4,7 +4,11 @@
 // What a Riemann plugin must do (see docs/plugin-guide.md):
 //  - solve the *moving* problem: sample the self-similar solution on the ray x/t = s;
 //  - return fluxes in the interface frame: mass = rho (u - s), momentum = rho u (u - s) + p;
-//  - report ok = false instead of returning garbage when there is no solution (vacuum).
+//  - at and beyond the vacuum threshold (pelton::beyond_vacuum), and wherever there is no
+//    solution, return pelton::vacuum_flux(eos_): ok = false, mass 0, momentum -B (the flux
+//    of the vacuum state; the contract is in pelton/riemann.hpp, "Vacuum");
+//  - declare accuracy(): the class `pelton selftest` judges the weak-wave errors by (the
+//    default is exact, the strictest).
 // PointwiseRiemann turns the inline flux() below into the batched solve() the solvers call.
 #include <pelton/plugin.hpp>
 #include <pelton/riemann.hpp>
@@ -20,13 +24,20 @@ class TwoRarefaction final : public pelton::PointwiseRiemann<TwoRarefaction> {
   TwoRarefaction(const pelton::Tait& eos, Real vacuum_tolerance)
       : PointwiseRiemann(eos), vacuum_tolerance_(vacuum_tolerance) {}
 
+  // Exact for two rarefactions; a weak shock is followed along its rarefaction curve, which
+  // agrees with the Hugoniot curve to second order: O(eps^2) at least.
+  [[nodiscard]] pelton::RiemannAccuracy accuracy() const override { return pelton::RiemannAccuracy::second_order; }
+
   [[nodiscard]] pelton::RiemannFlux flux(pelton::RiemannState l, pelton::RiemannState r, Real s) const {
     const Real gm1 = eos_.gamma - 1.0;
     const Real cl = eos_.sound_speed(l.rho), cr = eos_.sound_speed(r.rho);
-    // Both Riemann invariants carried through rarefactions (NUMERICS.md section 4).
+    // Both Riemann invariants carried through rarefactions (docs/theory.md §4.7).
     const Real c_star = 0.5 * (cl + cr) - 0.25 * gm1 * (r.u - l.u);
     const Real u_star = 0.5 * (l.u + r.u) + (cl - cr) / gm1;
-    if (c_star <= vacuum_tolerance_ * eos_.c0) return {0.0, 0.0, false};  // cavitation
+    // Cavitation: c* <= 0 is the vacuum threshold itself; beyond_vacuum() makes it exact
+    // whatever the rounding of c* (vacuum_tolerance may be 0).
+    if (c_star <= vacuum_tolerance_ * eos_.c0 || pelton::beyond_vacuum(l.u, r.u, cl, cr, eos_.gamma))
+      return pelton::vacuum_flux(eos_);
 
     // A wave whose fan would be inverted (c* above the side's c: compressive) is a shock;
     // it is placed at the mean of its two characteristic speeds. Left and right are
@@ -70,4 +81,4 @@ void register_components(pelton::Host& host) {
 
 }  // namespace
 
-PELTON_PLUGIN("two-rarefaction", "1.0.0", register_components)
+PELTON_PLUGIN(register_components)
