@@ -10,7 +10,8 @@ target_include_directories(pelton_core PUBLIC
 target_link_libraries(pelton_core
   PUBLIC Eigen3::Eigen spdlog::spdlog fmt::fmt OpenMP::OpenMP_CXX
   PRIVATE Boost::filesystem Boost::headers tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})
-target_compile_definitions(pelton_core PRIVATE PELTON_BUILDING_CORE PELTON_PLUGIN_INSTALL_DIR="${PELTON_PLUGIN_INSTALL_DIR}")
+target_compile_definitions(pelton_core PRIVATE PELTON_BUILDING_CORE PELTON_PLUGIN_INSTALL_DIR="${PELTON_PLUGIN_INSTALL_DIR}"
+                                               PELTON_DATA_INSTALL_DIR="${CMAKE_INSTALL_DATADIR}/pelton")
 set_target_properties(pelton_core PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
                                               EXPORT_NAME core OUTPUT_NAME pelton_core)
 pelton_target_warnings(pelton_core)
@@ -19,3 +20,11 @@ install(TARGETS pelton_core EXPORT PeltonTargets
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY include/pelton DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+
+# The plot scripts in the build tree where an install puts them (<prefix>/share/pelton/plot),
+# so that a built pelton finds them next to itself as an installed one does (core/src/study.cpp).
+file(GLOB pelton_plot_scripts CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/share/plot/*.py")
+foreach(script IN LISTS pelton_plot_scripts)
+  get_filename_component(name "${script}" NAME)
+  configure_file("${script}" "${CMAKE_BINARY_DIR}/${CMAKE_INSTALL_DATADIR}/pelton/plot/${name}" COPYONLY)
+endforeach()

@@ -15,6 +15,7 @@
 #include "params_impl.hpp"
 #include "params_validator.hpp"
 #include "pelton/exact.hpp"
+#include "pelton/log.hpp"
 #include "pelton/resources.hpp"
 #include "scene_schema.hpp"
 
@@ -105,6 +106,176 @@ void apply_override(toml::table& doc, const Override& o, std::vector<Diagnostic>
     return;
   }
   value.get("v")->visit([&](auto&& v) { cur->insert_or_assign(path.back(), std::move(v)); });
+}
+
+// ---- type switches (docs/scenes.md, "Overrides") ----------------------------------------------
+
+/// The component (or variant) a value selects: its string, its `type`, else `default_type`.
+std::string selected_type(const toml::node* n, const std::string& default_type) {
+  if (!n) return default_type;
+  if (const auto* s = n->as_string()) return s->get();
+  if (const auto* t = n->as_table())
+    if (const toml::node* type = t->get("type"); type && type->is_string()) return type->as_string()->get();
+  return default_type;
+}
+
+/// The declaration of the value at `path` in the scene `doc`, following the scene's own
+/// choices (a domain's solver, a component's type) down the path; null where no schema
+/// declares it or a plugin cannot say. Schemas built here are kept alive in `keep`.
+const ParamSpec* declared(const toml::table& doc, const std::vector<std::string>& path, Registry& registry,
+                          std::vector<std::shared_ptr<const Schema>>& keep) {
+  const auto hold = [&](Schema s) {
+    keep.push_back(std::make_shared<const Schema>(std::move(s)));
+    return keep.back().get();
+  };
+  const auto component_schema = [&](Category c, const std::string& name) -> const Schema* {
+    if (name.empty() || !registry.provides(c, name)) return nullptr;
+    try {
+      return &registry.info(c, name).schema;
+    } catch (const std::exception&) {
+      return nullptr;  // the validator reports it
+    }
+  };
+  if (path.empty()) return nullptr;
+  const toml::node* top = doc.get(path[0]);
+  const toml::table* at = top ? top->as_table() : nullptr;  // the scene's table described by `schema`
+  const Schema* schema = nullptr;
+  std::size_t i = 1;
+  if (path[0] == "domains") {
+    // domains.NAME is a solver selected by its `solver` key, not by `type`.
+    if (path.size() < 3) return nullptr;
+    const toml::node* d = at ? at->get(path[1]) : nullptr;
+    at = d ? d->as_table() : nullptr;
+    schema = component_schema(Category::solver, selected_type(at ? at->get("solver") : nullptr, ""));
+    i = 2;
+  } else if (path[0] == "initial") {
+    schema = hold(detail::initial_schema(1.0, 1.0));  // one variant named "initial", found in `doc`
+    at = &doc;
+    i = 0;
+  } else if (path[0] == "run") {
+    schema = hold(detail::run_schema());
+  } else if (path[0] == "fluid") {
+    schema = hold(detail::fluid_schema(0));
+  } else if (path[0] == "geometry") {
+    schema = hold(detail::geometry_schema(0));
+  } else if (path[0] == "boundary") {
+    schema = hold(detail::boundary_schema());
+  } else if (path[0] == "coupling") {
+    schema = hold(detail::coupling_schema());
+  }
+  for (; schema && i < path.size(); ++i) {
+    const ParamSpec* spec = schema->find(path[i]);
+    if (!spec || i + 1 == path.size()) return spec;
+    const toml::node* n = at ? at->get(path[i]) : nullptr;
+    at = n ? n->as_table() : nullptr;
+    const std::string type = selected_type(n, spec->default_type);
+    if (spec->type == ParamType::table) {
+      schema = spec->nested.get();
+    } else if (spec->type == ParamType::component && spec->alternatives) {
+      const auto it = std::find_if(spec->alternatives->begin(), spec->alternatives->end(),
+                                   [&](const auto& alt) { return alt.first == type; });
+      schema = it == spec->alternatives->end() ? nullptr : &it->second;
+    } else if (spec->type == ParamType::component) {
+      schema = component_schema(spec->category, type);
+    } else {
+      return nullptr;
+    }
+  }
+  return nullptr;
+}
+
+/// `--set T.type=NEW` where the scene gives the component table T another type.
+struct TypeSwitch {
+  std::string table;    ///< dotted path of T
+  std::string from;     ///< the scene's type of T (written, or the default)
+  std::string to;       ///< the type the overrides give T last
+  std::string setting;  ///< that override, KEY=VALUE
+  std::vector<std::string> dropped;  ///< the scene's keys of T removed for the switch
+};
+
+/// Finds the type switches of `overrides` and prepares `doc` for them: a component written
+/// as a string becomes a table, and the keys the scene gave a switched table are removed
+/// (those that the overrides set come back when they are applied, whatever their order).
+/// The switch is judged against the scene's type, so that switching away and back again
+/// drops nothing.
+std::vector<TypeSwitch> prepare_type_switches(toml::table& doc, const std::vector<Override>& overrides,
+                                              Registry& registry) {
+  std::vector<TypeSwitch> out;
+  for (const Override& o : overrides) {
+    std::vector<std::string> path = split_key(o.key);
+    if (path.size() < 2 || path.back() != "type") continue;
+    path.pop_back();
+    std::optional<std::string> to;
+    try {
+      to = parse_value(o).get("v")->value<std::string>();
+    } catch (const toml::parse_error&) {
+      // reported when the override is applied
+    }
+    if (!to) continue;  // not a name: the validator reports it
+    const std::string table = join(path, ".");
+    auto it = std::find_if(out.begin(), out.end(), [&](const TypeSwitch& s) { return s.table == table; });
+    if (it == out.end()) it = out.insert(out.end(), TypeSwitch{table, {}, {}, {}, {}});
+    it->to = *to;
+    it->setting = fmt::format("{}={}", o.key, o.value);
+  }
+
+  std::vector<std::shared_ptr<const Schema>> keep;
+  std::erase_if(out, [&](TypeSwitch& sw) {
+    const std::vector<std::string> path = split_key(sw.table);
+    const ParamSpec* spec = declared(doc, path, registry, keep);
+    if (!spec || spec->type != ParamType::component) return true;
+    // The scene's value of the table, and the table that holds it.
+    toml::table* parent = &doc;
+    for (std::size_t i = 0; i + 1 < path.size() && parent; ++i) {
+      toml::node* n = parent->get(path[i]);
+      parent = n ? n->as_table() : nullptr;
+    }
+    toml::node* node = parent ? parent->get(path.back()) : nullptr;
+    sw.from = selected_type(node, spec->default_type);
+    if (node && node->is_string()) {
+      // `kernel = "cubic-spline"`: the same component as a table, so that `.type` can be set.
+      toml::table t;
+      t.insert("type", sw.from);
+      node = parent->insert_or_assign(path.back(), std::move(t)).first->second.as_table();
+    }
+    if (sw.from == sw.to) return true;
+    toml::table* t = node ? node->as_table() : nullptr;
+    if (!t) return false;
+    // Keys of the table that the overrides set (directly, or as a longer key below them).
+    std::vector<std::string> set_again;
+    for (const Override& o : overrides) {
+      const std::vector<std::string> k = split_key(o.key);
+      if (k.size() > path.size() && std::equal(path.begin(), path.end(), k.begin()))
+        set_again.push_back(k[path.size()]);
+    }
+    // Every key goes (those set again come back from their override, positioned there);
+    // the others are the ones dropped.
+    std::vector<std::string> drop;
+    for (auto&& [key, value] : *t)
+      if (key.str() != "type") drop.emplace_back(key.str());
+    for (const auto& k : drop) {
+      t->erase(k);
+      if (std::find(set_again.begin(), set_again.end(), k) == set_again.end()) sw.dropped.push_back(k);
+    }
+    return false;
+  });
+  return out;
+}
+
+/// An override's key the new type of a switched table does not take: the error says how to
+/// start the table afresh instead.
+void explain_type_switches(std::vector<Diagnostic>& diags, const std::vector<TypeSwitch>& switches) {
+  for (Diagnostic& d : diags) {
+    if (d.pos.file.rfind(override_source_prefix, 0) != 0) continue;
+    for (const TypeSwitch& sw : switches) {
+      if (d.message.rfind(fmt::format("unknown key {}.", sw.table), 0) != 0) continue;
+      d.message += fmt::format(
+          " (--set {} switched {} from '{}' to '{}'; to give it only keys that '{}' takes, replace the whole "
+          "table: --set '{}={{type=\"{}\"}}')",
+          sw.setting, sw.table, sw.from, sw.to, sw.to, sw.table, sw.to);
+      break;
+    }
+  }
 }
 
 }  // namespace
@@ -687,6 +858,11 @@ Scene Scene::parse(std::string_view text, std::string_view name, const std::vect
   toml::table doc = detail::parse_document(text, file);
 
   std::vector<Diagnostic> diags;
+  const std::vector<TypeSwitch> switches = prepare_type_switches(doc, overrides, registry);
+  for (const TypeSwitch& sw : switches)
+    if (!sw.dropped.empty())
+      log().info("--set {}: {} switches from '{}' to '{}'; dropped the scene's {} (given for '{}')", sw.setting,
+                 sw.table, sw.from, sw.to, join(sw.dropped), sw.from);
   for (const Override& o : overrides) apply_override(doc, o, diags);
 
   Scene scene;
@@ -706,6 +882,7 @@ Scene Scene::parse(std::string_view text, std::string_view name, const std::vect
   }
 
   Built built = SceneBuilder(doc, file, registry, diags).build();
+  explain_type_switches(diags, switches);
   if (!diags.empty()) throw_sorted(std::move(diags), file, overrides);
   scene.root_ = std::move(built.root);
   scene.context_ = std::move(built.context);

@@ -679,23 +679,38 @@ std::optional<fs::path> exe_dir() {
   return exe.parent_path();
 }
 
-fs::path find_plot_script(const StudyOptions& opt, const fs::path& study_file) {
-  if (!opt.plot_script.empty()) return opt.plot_script;
-  std::vector<fs::path> candidates;
-  const auto walk_up = [&](fs::path dir, std::initializer_list<const char*> rels) {
+struct PlotScript {
+  fs::path found;              ///< empty: not found
+  std::vector<fs::path> tried;  ///< in the order looked at
+};
+
+/// plot_study.py: StudyOptions::plot_script; else $PELTON_PLOT_DIR; else share/plot/ in
+/// the study file's folder or one above it (a source tree); else next to the executable,
+/// <bin>/../<datadir>/pelton/plot/, which the build tree mirrors (docs/studies.md, "Output").
+PlotScript find_plot_script(const StudyOptions& opt, const fs::path& study_file) {
+  PlotScript out;
+  if (!opt.plot_script.empty()) {
+    out.tried.push_back(opt.plot_script);
+  } else {
+    if (const char* env = std::getenv("PELTON_PLOT_DIR"); env && *env) out.tried.push_back(fs::path(env) / "plot_study.py");
+    std::error_code ec;
+    fs::path dir = fs::absolute(study_file, ec).parent_path();
     for (int depth = 0; depth < 8 && !dir.empty(); ++depth) {
-      for (const char* rel : rels) candidates.push_back(dir / rel);
+      out.tried.push_back(dir / "share" / "plot" / "plot_study.py");
       if (dir == dir.parent_path()) break;
       dir = dir.parent_path();
     }
-  };
-  std::error_code ec;
-  // A study in a source tree (share/studies/), then the tree or prefix of the executable.
-  walk_up(fs::absolute(study_file, ec).parent_path(), {"share/plot/plot_study.py"});
-  if (auto d = exe_dir()) walk_up(*d, {"share/pelton/plot/plot_study.py", "share/plot/plot_study.py"});
-  for (const auto& c : candidates)
-    if (fs::is_regular_file(c, ec)) return c;
-  return {};
+    if (auto d = exe_dir())
+      out.tried.push_back((*d / ".." / PELTON_DATA_INSTALL_DIR / "plot" / "plot_study.py").lexically_normal());
+  }
+  for (const auto& c : out.tried) {
+    std::error_code ec;
+    if (fs::is_regular_file(c, ec)) {
+      out.found = c;
+      break;
+    }
+  }
+  return out;
 }
 
 /// Runs a program (no shell) and waits for it; returns its exit status, or -1.
@@ -1185,9 +1200,14 @@ int run_study(const fs::path& file, const StudyOptions& opt) {
   if (opt.plot) {
     std::error_code ec;
     fs::remove(png, ec);  // a stale picture must not pass for this study's
-    const fs::path script = find_plot_script(opt, file);
+    const PlotScript found = find_plot_script(opt, file);
+    const fs::path& script = found.found;
     if (script.empty()) {
-      log().warn("share/plot/plot_study.py not found; no work_precision.png");
+      std::string tried;
+      for (const auto& t : found.tried) tried += "\n  " + t.string();
+      log().warn("plot_study.py not found; no work_precision.png (set PELTON_PLOT_DIR to the folder that has it). "
+                 "Looked for:{}",
+                 tried);
     } else if (!fs::exists(opt.python, ec)) {
       log().warn("{} not found (Debian's python3 with python3-matplotlib draws the plot); no work_precision.png",
                  opt.python.string());

@@ -11,26 +11,16 @@
 #include <sstream>
 #include <string>
 
+#include "run_command.hpp"
+
 namespace fs = std::filesystem;
 
 namespace {
 
-struct Result {
-  int code = -1;
-  std::string out;  // stdout and stderr together
-};
-
-Result pelton(const std::string& args) {
-  const std::string cmd = std::string("PELTON_PLUGIN_PATH= \"") + PELTON_BINARY + "\" " + args + " 2>&1";
-  Result r;
-  FILE* p = ::popen(cmd.c_str(), "r");
-  if (!p) return r;
-  std::array<char, 4096> buf{};
-  while (std::fgets(buf.data(), buf.size(), p)) r.out += buf.data();
-  const int status = ::pclose(p);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+namespace cmd = ::pelton_test;
+using Result = cmd::CommandResult;
+Result pelton(const std::string& args) { return cmd::run_pelton(args); }
+Result shell(const std::string& command) { return cmd::run_shell(command); }
 
 const std::string kScenes = std::string(PELTON_SOURCE_DIR) + "/share/scenes/";
 
@@ -162,3 +152,79 @@ TEST(Cli, ExplainNamesWhatIsLoadedAndWhyAndRunsNothing) {
     EXPECT_NE(c.out.find(s), std::string::npos) << s << "\n" << c.out;
   fs::remove_all(dir);
 }
+
+// ---- the plot script of `pelton study`, found next to the binary ------------------------
+
+namespace {
+
+/// share/studies/smoke.toml copied into `dir`, its scene paths made absolute.
+fs::path copy_smoke_study(const fs::path& dir) {
+  std::ifstream in(std::string(PELTON_SOURCE_DIR) + "/share/studies/smoke.toml");
+  std::stringstream text;
+  text << in.rdbuf();
+  std::string s = text.str();
+  for (std::size_t at = 0; (at = s.find("\"../scenes/", at)) != std::string::npos;)
+    s.replace(at, 11, "\"" + kScenes);
+  const fs::path study = dir / "smoke.toml";
+  std::ofstream(study) << s;
+  return study;
+}
+
+bool have_matplotlib() { return shell("/usr/bin/python3 -c 'import matplotlib'").code == 0; }
+
+}  // namespace
+
+TEST(Cli, StudyOutsideTheSourceTreeDrawsThePlotWithTheScriptNextToTheBuiltBinary) {
+  if (!have_matplotlib()) GTEST_SKIP() << "/usr/bin/python3 with matplotlib is needed to draw the plot";
+  const auto dir = temp_dir("study_plot");
+  const fs::path study = copy_smoke_study(dir);
+  const auto r = shell("cd \"" + dir.string() + "\" && PELTON_PLUGIN_PATH= PELTON_PLOT_DIR= \"" + PELTON_BINARY +
+                       "\" study smoke.toml -o out");
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_EQ(r.out.find("not found"), std::string::npos) << r.out;
+  EXPECT_TRUE(fs::is_regular_file(dir / "out" / "work_precision.png")) << r.out;
+  // The build tree mirrors the install tree: <build>/share/pelton/plot/ beside <build>/bin/.
+  EXPECT_TRUE(fs::is_regular_file(fs::path(PELTON_BINARY).parent_path() / ".." / "share" / "pelton" / "plot" /
+                                  "plot_study.py"));
+  fs::remove_all(dir);
+}
+
+TEST(Cli, InstalledStudyFindsTheInstalledPlotScriptOrSaysWhereItLooked) {
+  const auto dir = temp_dir("install");
+  const fs::path prefix = dir / "prefix";
+  const auto install = shell("\"" PELTON_CMAKE_COMMAND "\" --install \"" PELTON_BUILD_DIR "\" --prefix \"" +
+                             prefix.string() + "\"");
+  ASSERT_EQ(install.code, 0) << install.out;
+  const fs::path bin = prefix / "bin" / "pelton";
+  const fs::path script = prefix / PELTON_DATA_INSTALL_DIR / "plot" / "plot_study.py";
+  ASSERT_TRUE(fs::is_regular_file(script)) << script;
+  const fs::path study = copy_smoke_study(dir);
+  const std::string run = "cd \"" + dir.string() + "\" && PELTON_PLUGIN_PATH= ";
+
+  if (have_matplotlib()) {
+    const auto r = shell(run + "PELTON_PLOT_DIR= \"" + bin.string() + "\" study smoke.toml -o out");
+    ASSERT_EQ(r.code, 0) << r.out;
+    EXPECT_EQ(r.out.find("not found"), std::string::npos) << r.out;
+    EXPECT_TRUE(fs::is_regular_file(dir / "out" / "work_precision.png")) << r.out;
+  }
+
+  // Without the installed script: the study still succeeds, and the warning lists every path tried.
+  fs::remove(script);
+  const auto missing = shell(run + "PELTON_PLOT_DIR=/nonexistent/plots \"" + bin.string() + "\" study smoke.toml -o out2");
+  EXPECT_EQ(missing.code, 0) << missing.out;
+  EXPECT_FALSE(fs::exists(dir / "out2" / "work_precision.png"));
+  for (const std::string& tried : {std::string("/nonexistent/plots/plot_study.py"),
+                                   (dir / "share" / "plot" / "plot_study.py").string(), script.string()})
+    EXPECT_NE(missing.out.find("\n  " + tried), std::string::npos) << tried << "\n" << missing.out;
+  EXPECT_NE(missing.out.find("PELTON_PLOT_DIR"), std::string::npos) << missing.out;
+
+  // PELTON_PLOT_DIR names the folder that has it.
+  if (have_matplotlib()) {
+    const auto r = shell(run + "PELTON_PLOT_DIR=\"" PELTON_SOURCE_DIR "/share/plot\" \"" + bin.string() +
+                         "\" study smoke.toml -o out3");
+    ASSERT_EQ(r.code, 0) << r.out;
+    EXPECT_TRUE(fs::is_regular_file(dir / "out3" / "work_precision.png")) << r.out;
+  }
+  fs::remove_all(dir);
+}
+

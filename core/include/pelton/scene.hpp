@@ -52,7 +52,8 @@ class Scene {
   /// Exact solution if the scene has one (Riemann initial data; sinusoidal inlet into rest).
   [[nodiscard]] const ReferenceSolution& reference() const { return reference_; }
   [[nodiscard]] std::string reference_name() const { return reference_name_; }
-  /// The scene as TOML text after overrides (recorded in outputs and checkpoints).
+  /// The scene as TOML text after overrides (no output file holds it; checkpoints record
+  /// the validated values instead, scene_values()).
   [[nodiscard]] const std::string& effective_text() const { return text_; }
 
  private:

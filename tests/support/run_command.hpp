@@ -1,0 +1,33 @@
+#pragma once
+// Running a command as a user would, for tests of the `pelton` command line: its exit code
+// and everything it printed (stdout and stderr together).
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <string>
+
+namespace pelton_test {
+
+struct CommandResult {
+  int code = -1;    ///< exit code; -1 if the command could not run or was killed
+  std::string out;  ///< stdout and stderr together
+};
+
+inline CommandResult run_shell(const std::string& command) {
+  CommandResult r;
+  FILE* p = ::popen((command + " 2>&1").c_str(), "r");
+  if (!p) return r;
+  std::array<char, 4096> buf{};
+  while (std::fgets(buf.data(), buf.size(), p)) r.out += buf.data();
+  const int status = ::pclose(p);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+/// The built pelton (PELTON_BINARY) with the in-tree plugins only.
+inline CommandResult run_pelton(const std::string& args) {
+  return run_shell(std::string("PELTON_PLUGIN_PATH= \"") + PELTON_BINARY + "\" " + args);
+}
+
+}  // namespace pelton_test
