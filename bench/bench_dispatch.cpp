@@ -1,11 +1,11 @@
 // Cost of the plugin boundary: a batch solved through a plugin (one virtual call per
 // batch into a dlopen'ed library) against the same arithmetic compiled inline here.
 //
-// Riemann: `linearized` (averaged variant, the default) and `hll` from NUMERICS.md
-// section 4, on N = 1e3 .. 1e5 interfaces of water states around rho0 (|u| <= 60 m/s,
+// Riemann: `linearized` (averaged variant, the default) and `hll` from docs/theory.md
+// §4.2 and §4.4, on N = 1e3 .. 1e5 interfaces of water states around rho0 (|u| <= 60 m/s,
 // moving interfaces |s| <= 40 m/s, a few supersonic rays). Kernel: `wendland-c2`
 // evaluate() (W and dW/dr) on N distances in [0, 2.05 h), 1D, against an inline Wendland
-// C2 (NUMERICS.md section 7). The inline references repeat the formulas operation for
+// C2 (docs/theory.md §8.2). The inline references repeat the formulas operation for
 // operation, so the outputs must agree bit for bit; each benchmark checks that before
 // timing. The summary prints plugin time / inline time (target: <= 1.05).
 // The linearized plugin has a vectorised batch (riemann/linearized/linearized.hpp) that

@@ -231,7 +231,7 @@ int cmd_selftest(const std::vector<std::string>& only) {
     auto k = std::static_pointer_cast<Kernel>(make(Category::kernel, n));
     if (!probe_kernel || n == "wendland-c2") probe_kernel = k;
     // The lattice first-moment check runs at the kernel's default h_over_dx: the value a
-    // scene gets when it does not choose one (the kernel-moment trap, NUMERICS.md 2).
+    // scene gets when it does not choose one (the kernel-moment trap, docs/theory.md §2.6).
     const Params kp = Params::defaults(reg.info(Category::kernel, n).schema, n);
     const Real h_over_dx = kp.has("h_over_dx") ? kp.real("h_over_dx") : 0.0;
     if (wanted(Category::kernel, n)) report("kernel/" + n, check_kernel(*k, n, h_over_dx));

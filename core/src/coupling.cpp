@@ -1,4 +1,4 @@
-// Coupling manager (NUMERICS.md section 5): one particle domain covering the whole
+// Coupling manager (docs/theory.md §7, paper section 3): one particle domain covering the whole
 // domain, any number of non-overlapping FV meshes on top of it.
 //
 // Data flow per exchange:
@@ -193,6 +193,7 @@ struct CouplingManager::Impl {
           "coupling: particle domain '{}' reports {} particles but {} positions, {} volumes, {} "
           "smoothing lengths (dimension {})",
           particles->name, n, x.size(), w.size(), h.size(), dim));
+    // w_bar, x_bar: paper eqs 8-9, docs/theory.md §7.2.
     cut = geometry->cut(n, x.data(), w.data());
     stats.cut = cut.cut;
     stats.covered = cut.covered;
@@ -238,6 +239,7 @@ struct CouplingManager::Impl {
     if (auto f = update_geometry()) throw ExchangeError{*f};
   }
 
+  /// docs/theory.md §7.3 (paper eq. 10).
   /// The FV cells as SPH neighbours, with their current state.
   [[nodiscard]] ExternalPoints cells_now() const {
     ExternalPoints e;
@@ -263,6 +265,7 @@ struct CouplingManager::Impl {
     particles->pc->set_overlap(std::move(o));
   }
 
+  /// docs/theory.md §7.5 (Shepard / MLS weights).
   /// Ghost values of every mesh from the current particle state.
   void interpolate_ghosts() {
     const auto* pc = particles->pc;
@@ -324,6 +327,7 @@ struct CouplingManager::Impl {
     return std::nullopt;
   }
 
+  // docs/theory.md §6.3 (sub-cycling).
   std::optional<StepFailure> advance_subcycle(Integrator& integrator, Real t, Real dt, Real cfl) {
     ExternalPoints cells_n;
     try {

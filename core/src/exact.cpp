@@ -1,4 +1,4 @@
-// Exact reference solutions (NUMERICS.md sections 4 and 6).
+// Exact reference solutions (docs/theory.md §4.3 and §9).
 #include "pelton/exact.hpp"
 
 #include <algorithm>
@@ -36,6 +36,7 @@ Real shock_speed(const Tait& eos, RiemannState k, Real rho_star, Real sign) {
 
 }  // namespace
 
+// Wave curves f_K and the bracketed Newton iteration: docs/theory.md §4.3.
 Real ExactRiemann::wave_function(const Tait& eos, RiemannState k, Real rho, Real* derivative) {
   const Real c = eos.sound_speed(rho);
   if (rho <= k.rho) {
@@ -153,6 +154,7 @@ RiemannState ExactRiemann::sample(Real xi) const {
 
 // ---- sinusoidal inlet ---------------------------------------------------------------------
 
+// docs/theory.md §9.2.
 SimpleWaveInlet::SimpleWaveInlet(const Tait& eos, Real U0, Real frequency)
     : eos_(eos), U0_(U0), omega_(2.0 * std::numbers::pi * frequency) {}
 
@@ -207,6 +209,7 @@ RiemannState SimpleWaveInlet::sample(Real x, Real t) const {
 
 // ---- periodic simple wave -----------------------------------------------------------------
 
+// docs/theory.md §9.3.
 PeriodicSimpleWave::PeriodicSimpleWave(const Tait& eos, Real amplitude, Real wavelength,
                                        Real rho_base, Real u_base, Real x_lower)
     : eos_(eos),

@@ -2,6 +2,7 @@
 //     u <- a u0 + b (u + dt L(u)),
 // a convex combination of forward-Euler steps, so any property forward Euler keeps under
 // the CFL bound (positivity of rho and w) the scheme keeps too.
+// docs/theory.md §6.1.
 #include "pelton/integrator.hpp"
 
 #include <omp.h>

@@ -39,7 +39,7 @@ class MockWendland final : public RadialKernel<MockWendland> {
   [[nodiscard]] Real sigma(int) const { return 5.0 / 8.0; }
 };
 
-/// 1D linear MLS (NUMERICS.md section 5 closed form), brute force over all sources.
+/// 1D linear MLS (docs/theory.md §7.5 closed form), brute force over all sources.
 class MockMls1 final : public Interpolator {
  public:
   [[nodiscard]] int order() const override { return 1; }

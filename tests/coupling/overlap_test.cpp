@@ -1,4 +1,4 @@
-// Geometry of particles cut by FV cells (NUMERICS.md section 5), on overlaps checked by hand.
+// Geometry of particles cut by FV cells (docs/theory.md §7.2, paper eqs 8-9), on overlaps checked by hand.
 #include "pelton/overlap.hpp"
 
 #include <gtest/gtest.h>

@@ -20,7 +20,7 @@ using pelton::TimeScheme;
 
 constexpr RiemannState kLeft{1100.0, 0.0};
 constexpr RiemannState kRight{1000.0, 0.0};
-constexpr Real kRhoStar = 1052.3324349;  // NUMERICS.md section 4
+constexpr Real kRhoStar = 1052.3324349;  // docs/theory.md §9.1
 
 Real mass_of(const pelton::Domain& d) { return d.totals().mass; }
 Real momentum_of(const pelton::Domain& d) { return d.totals().momentum[0]; }
@@ -138,7 +138,7 @@ TEST(FvFreeStream, UniformMovingStateIsPreservedOnEveryBoundaryAndMesh) {
   }
 }
 
-// ---- shock tube (NUMERICS.md sections 4 and 6) ---------------------------------------------
+// ---- shock tube (docs/theory.md §4.3 and §9.1) ----------------------------------------------
 
 struct ShockTubeResult {
   Real l1 = 0;
@@ -185,7 +185,7 @@ TEST(FvShockTube, L1ConvergesAndPlateauMatchesExactStarDensity) {
   const Real order = fvtest::observed_order(h, e);
   std::printf("[ shock tube ] observed L1 order %.3f\n", order);
   EXPECT_GE(order, 0.8);
-  // The exact reference value of NUMERICS.md, independent of the core's exact solver.
+  // The exact reference value of docs/theory.md §9.1, independent of the core's exact solver.
   const auto exact = pelton::ExactRiemann::solve(fvtest::water(), kLeft, kRight);
   ASSERT_TRUE(exact);
   EXPECT_NEAR(exact->rho_star(), kRhoStar, 1e-6);

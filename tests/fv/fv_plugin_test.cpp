@@ -139,7 +139,7 @@ region = [0.2, 1.0]
 // ---- full stack --------------------------------------------------------------------------
 
 Real plateau_deviation(const pelton::Samples& s, Real t) {
-  // Between the rarefaction tail and the shock (NUMERICS.md values), 0.05 m inside.
+  // Between the rarefaction tail and the shock (docs/theory.md §9.1 values), 0.05 m inside.
   const Real xa = 0.5 - 1609.7062 * t + 0.05, xb = 0.5 + 1609.9141 * t - 0.05;
   Real dev = 0;
   std::size_t n = 0;

@@ -1,5 +1,5 @@
 // Interpolator plugins (shepard, mls) through the registry: the conformance checks, the
-// properties the coupling relies on (NUMERICS.md section 5), and the checks themselves
+// properties the coupling relies on (docs/theory.md §7.5), and the checks themselves
 // against broken interpolators.
 #include <gtest/gtest.h>
 

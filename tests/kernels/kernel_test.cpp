@@ -1,5 +1,5 @@
-// Kernel plugins (splines, wendland) against the kernel contract, NUMERICS.md sections 2
-// and 7, and the conformance checks themselves against broken kernels.
+// Kernel plugins (splines, wendland) against the kernel contract, docs/theory.md §2.6
+// and §8, and the conformance checks themselves against broken kernels.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -60,7 +60,7 @@ TEST_P(EveryKernel, SchemaDeclaresHOverDxInOneToFourWithDocumentedFirstMoment) {
 }
 
 // The default must be the best h/dx on a 0.01 grid of the practical range [1, 2]:
-// M1 != 1 scales every wave speed by M1 (NUMERICS.md section 2).
+// M1 != 1 scales every wave speed by M1 (docs/theory.md §2.6).
 TEST_P(EveryKernel, DefaultHOverDxGivesFirstMomentClosestToOneOnPracticalRange) {
   const auto k = pelton::test::load_kernel(GetParam());
   const Real at_default = std::abs(pelton::lattice_first_moment(*k.kernel, k.default_h_over_dx) - 1.0);

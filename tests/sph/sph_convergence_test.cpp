@@ -1,5 +1,5 @@
 // Convergence of the SPH-ALE solver against exact solutions: the seed's shock tube
-// (NUMERICS.md section 6) and a periodic small-amplitude simple wave.
+// (docs/theory.md §9.1) and a periodic small-amplitude simple wave (§9.3).
 #include <gtest/gtest.h>
 
 #include <cmath>

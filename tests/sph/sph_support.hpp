@@ -19,7 +19,7 @@ namespace sphtest {
 
 using pelton::Real;
 
-/// Wendland C2 (NUMERICS.md section 7).
+/// Wendland C2 (docs/theory.md §8.2).
 class TestWendland final : public pelton::RadialKernel<TestWendland> {
  public:
   static constexpr Real radius = 2.0;
@@ -90,7 +90,7 @@ inline std::array<pelton::BoundaryType, 6> all(pelton::BoundaryType t) {
   return a;
 }
 
-/// Shock tube data of NUMERICS.md section 6, plus a uniform velocity u.
+/// Shock tube data of docs/theory.md §9.1, plus a uniform velocity u.
 inline pelton::InitialState shock_tube(Real x0 = 0.5, Real u = 0.0) {
   return [x0, u](const Real* x, Real& rho, Real* v) {
     rho = x[0] < x0 ? 1100.0 : 1000.0;

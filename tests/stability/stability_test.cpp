@@ -189,7 +189,7 @@ TEST(StrongShock, DensityRatioTwoCompletesConservingMassWithTheBoundaryImpulseAs
 
 // ---- Solver problems found by the stability study (not fixed here; see docs/stability.md) --
 
-// NUMERICS.md: vacuum "must be detected and reported". HLL and Rusanov keep rho > 0
+// docs/theory.md §4.8: vacuum "must be detected and reported". HLL and Rusanov keep rho > 0
 // (positivity-preserving) and used to run through the cavitating data to the end time with
 // densities of a few kg/m^3 (p within 1e-17 B of -B); the solvers' state check now stops
 // them at the model's vacuum, rho < 1 % of rho0.

@@ -105,7 +105,7 @@ TEST(StudyOutcomes, UnexpectedOutcomesGiveExitThree) {
   EXPECT_EQ(rows[1].at("as_expected"), "0");
 }
 
-// Forward Euler with MUSCL-minmod is TVD for CFL <= 1/2 (NUMERICS.md), and visibly unstable
+// Forward Euler with MUSCL-minmod is TVD for CFL <= 1/2 (docs/theory.md §6.1), and visibly unstable
 // at 1: the bisection, on the total variation of rho and the L1 error against the run at
 // lo, must land in between, to within tol, with every probe judged by the criterion.
 TEST(StudyBisection, FindsTheForwardEulerMusclLimitOnTheShockTubeToWithinTol) {

@@ -16,7 +16,7 @@
 
 namespace pelton::test {
 
-/// Star density of the seed shock tube, 1100 | 1000 kg/m^3 at rest (NUMERICS.md section 4).
+/// Star density of the seed shock tube, 1100 | 1000 kg/m^3 at rest (docs/theory.md §9.1).
 inline constexpr Real kRhoStar = 1052.3324349;
 
 /// The text of share/scenes/<name>.

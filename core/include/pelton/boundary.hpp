@@ -4,6 +4,7 @@
 // Faces are numbered 2*d (lower side of axis d) and 2*d+1 (upper side). Solvers build
 // ghost particles / ghost cells by mirroring interior points and asking ghost_state()
 // for the state to give them, so that kernel supports and stencils stay complete.
+// docs/theory.md §1.5.
 #include <cmath>
 #include <string>
 

@@ -1,6 +1,6 @@
 #pragma once
 // Coupling manager: joins particle (SPH-ALE) and mesh (FV) domains that overlap
-// (NUMERICS.md section 5). Per geometry change it tags cut/covered particles, computes
+// (docs/theory.md §7). Per geometry change it tags cut/covered particles, computes
 // w_bar and x_bar and builds interpolation weights particles -> FV coupled ghosts; per
 // step it exchanges data and advances the domains (global step or FV sub-cycling).
 #include <memory>

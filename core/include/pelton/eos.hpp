@@ -1,6 +1,7 @@
 #pragma once
 // Tait equation of state in the dimensionally correct form B = rho0 c0^2 / gamma
 // (the seed paper prints rho0 c0 / gamma, a typo: it would not give c(rho0) = c0).
+// docs/theory.md §1.2-§1.4 (paper eq. 6).
 #include <cmath>
 
 #include "pelton/types.hpp"

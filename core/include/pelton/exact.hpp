@@ -1,5 +1,5 @@
 #pragma once
-// Exact reference solutions (NUMERICS.md sections 4 and 6).
+// Exact reference solutions (docs/theory.md §4.3 and §9).
 #include <optional>
 
 #include "pelton/eos.hpp"

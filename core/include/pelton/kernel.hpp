@@ -1,5 +1,6 @@
 #pragma once
 // Smoothing kernel interface. W(r, h) = sigma_d / h^d f(r/h), radially symmetric.
+// docs/theory.md §8.1.
 //
 // Kernels are evaluated in batches when the neighbour list is built (SPHinXsys-style):
 // the pair loops of the solvers read stored W and dW/dr and never call the kernel.

@@ -1,6 +1,6 @@
 #pragma once
 // Slope limiters for MUSCL reconstruction, shared by the SPH-ALE and FV solvers
-// (NUMERICS.md section 2). phi(a, b): a = gradient-based increment, b = neighbour difference.
+// (docs/theory.md §5). phi(a, b): a = gradient-based increment, b = neighbour difference.
 #include <algorithm>
 #include <cmath>
 #include <optional>
@@ -22,6 +22,7 @@ inline std::optional<Limiter> limiter_from_string(std::string_view s) {
 }
 inline constexpr const char* limiter_names[] = {"none", "minmod", "van-leer", "superbee", "unlimited"};
 
+// docs/theory.md §5.2.
 inline Real minmod(Real a, Real b) {
   if (a * b <= 0) return 0;
   return std::abs(a) < std::abs(b) ? a : b;

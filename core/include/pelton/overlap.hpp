@@ -1,5 +1,5 @@
 #pragma once
-// Geometry of the SPH-ALE / FV overlap (NUMERICS.md section 5), as pure functions so
+// Geometry of the SPH-ALE / FV overlap (docs/theory.md §7.2, paper eqs 8-9), as pure functions so
 // that they can be unit-tested without domains.
 //
 // A particle of volume w at x is represented by the axis-aligned box of side w^(1/D)
@@ -181,6 +181,7 @@ CutResult cut_particles(std::size_t n, const Real* x, const Real* w,
         moment += v * (c - xi);
       });
     r.covered_volume[i] = vol;
+    // w_bar (paper eq. 8) and x_bar (paper eq. 9): docs/theory.md §7.2.
     Real wb = std::max<Real>(0, w[i] - vol);
     Vec<D> xb = xi;
     if (wb <= covered_fraction * w[i]) {

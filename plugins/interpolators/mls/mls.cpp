@@ -30,6 +30,7 @@ struct Basis {
 
 template <int D, int Order>
 SparseWeights build_mls(const InterpolationSources& src, std::size_t m, const Real* tx, Real rcond) {
+  // f(x) = a_0 = e_0 . M^-1 sum_j w_j W_j p_j f_j: docs/theory.md §7.5.
   using B = Basis<D, Order>;
   using Matrix = Eigen::Matrix<Real, B::size, B::size>;
   const SourceGrid grid(src);

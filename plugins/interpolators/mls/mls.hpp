@@ -3,7 +3,7 @@
 
 namespace pelton::interpolators {
 
-/// Moving least squares (NUMERICS.md section 5): a(x) = M^-1 sum_j w_j W_j p(x_j - x) f_j,
+/// Moving least squares (docs/theory.md §7.5): a(x) = M^-1 sum_j w_j W_j p(x_j - x) f_j,
 /// M = sum_j w_j W_j p p^T, f(x) = a_0, with a linear or quadratic basis in D dimensions
 /// scaled by the mean h of the sources in reach. Where M is near-singular (reciprocal
 /// condition number below rcond, e.g. collinear sources in 2D or too few sources) the

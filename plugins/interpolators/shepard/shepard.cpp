@@ -6,6 +6,7 @@
 
 namespace pelton::interpolators {
 
+// Shepard: weights w_j W_j / sum_k w_k W_k, docs/theory.md §7.5.
 SparseWeights Shepard::build(const InterpolationSources& src, std::size_t m, const Real* tx) const {
   const SourceGrid grid(src);
   const int dim = src.dim;

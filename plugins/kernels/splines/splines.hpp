@@ -1,6 +1,6 @@
 #pragma once
 // B-spline kernels (Monaghan & Lattanzio 1985; Morris 1996), normalised as in
-// NUMERICS.md section 7. Both have their knots at integer q, so on a uniform lattice with
+// docs/theory.md §8.2. Both have their knots at integer q, so on a uniform lattice with
 // integer h/dx they reproduce linear fields exactly (lattice first moment M1 = 1).
 #include <numbers>
 #include <stdexcept>
@@ -14,7 +14,7 @@ class CubicSpline final : public RadialKernel<CubicSpline> {
  public:
   static constexpr Real radius = 2.0;
   /// Lattice first moment on a uniform 1D lattice: M1(2.0) = 1.000000 (to round-off);
-  /// M1 = 1.0224 at 1.2, 1.0224 at 1.3, 0.98765 at 1.5 (NUMERICS.md section 2).
+  /// M1 = 1.0224 at 1.2, 1.0224 at 1.3, 0.98765 at 1.5 (docs/theory.md §2.6).
   static constexpr Real default_h_over_dx = 2.0;
 
   [[nodiscard]] Real sigma(int dim) const {

@@ -1,5 +1,5 @@
 #pragma once
-// Wendland (1995) kernels with support 2h, normalised as in NUMERICS.md section 7. The 1D
+// Wendland (1995) kernels with support 2h, normalised as in docs/theory.md §8.2. The 1D
 // functions differ from the 2D/3D ones (positive definiteness depends on the dimension).
 #include <numbers>
 #include <stdexcept>

@@ -42,6 +42,7 @@ inline Real phi(Real a, Real b) {
 
 }  // namespace
 
+// docs/theory.md §3.2.
 std::vector<Real> graded_faces(std::size_t cells, Real lower, Real upper, Real stretching) {
   if (cells == 0) throw std::invalid_argument("fv: cells must be >= 1");
   if (!(upper > lower)) throw std::invalid_argument("fv: region must have lower < upper");
@@ -279,6 +280,7 @@ void FvDomain::fill_ghosts(Real t) {
 
 template <Limiter L>
 void FvDomain::reconstruct() {
+  // MUSCL on the primitive (rho, u): docs/theory.md §5.1.
   const std::size_t nf = n_ + 1;
   const Real* re = re_.data();
   const Real* ue = ue_.data();
@@ -375,6 +377,7 @@ std::optional<Failure> FvDomain::rhs(Real t, std::span<Real> dudt) {
   const Real* iv = inv_volumes_.data();
   Real* dm = dudt.data();
   Real* dp = dudt.data() + n;
+  // Face-flux differences, paper eq. 7: docs/theory.md §3.1.
 #pragma omp parallel for simd schedule(static) if (n > parallel_min)
   for (std::size_t l = 0; l < n; ++l) {
     dm[l] = -(fm[l + 1] - fm[l]) * iv[l];
@@ -385,6 +388,7 @@ std::optional<Failure> FvDomain::rhs(Real t, std::span<Real> dudt) {
 
 Real FvDomain::sound_speed(Real rho) const { return eos_.sound_speed(rho); }
 
+// docs/theory.md §6.2.
 Real FvDomain::stable_dt(Real cfl) const {
   const Real* re = re_.data() + 2;
   const Real* ue = ue_.data() + 2;

@@ -1,5 +1,5 @@
 #pragma once
-// One-dimensional finite-volume domain (NUMERICS.md section 3): conserved cell averages
+// One-dimensional finite-volume domain (docs/theory.md §3, paper eq. 7): conserved cell averages
 // (rho, rho u), MUSCL reconstruction of the primitive (rho, u) with two ghost layers and a
 // slope limiter, one batched Riemann call per right-hand side over every face.
 //

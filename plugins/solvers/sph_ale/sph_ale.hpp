@@ -1,5 +1,5 @@
 #pragma once
-// SPH-ALE (Vila 1999) particle domain, NUMERICS.md sections 2 and 5.
+// SPH-ALE (Vila 1999) particle domain, docs/theory.md §2 and §7 (paper eqs 5, 10).
 //
 // State vector (combined linearly by the core's Integrator), n particles, dimension D:
 //     [ x (n*D) | w (n) | m = w rho (n) | m v (n*D) ]
@@ -219,6 +219,7 @@ class SphAle final : public Domain, public ParticleCoupling {
     return std::nullopt;
   }
 
+  /// docs/theory.md §6.2.
   /// cfl * min_i h_i / max_i (c_i + |v_i - v0_i|): the signal speed relative to the
   /// particle's own motion (the Riemann problems are solved in frames moving with v0).
   [[nodiscard]] Real stable_dt(Real cfl) const override {
@@ -459,6 +460,7 @@ class SphAle final : public Domain, public ParticleCoupling {
     return f;
   }
 
+  /// docs/theory.md §2.4.
   /// Weight of the flow velocity in v0 near buffered faces: v0 = 0 within one kernel
   /// support of the face, rising linearly to full weight at two supports. Lagrangian
   /// particles then never leave through (or open a gap at) an open boundary, and
@@ -593,6 +595,7 @@ class SphAle final : public Domain, public ParticleCoupling {
     geometry_overlap_ = overlap_active_;
   }
 
+  /// docs/theory.md §7.4 (ADR 0005).
   /// Own pressure of particles whose neighbour sums the overlap changes (a neighbour is a
   /// cell, cut or covered, or the particle is cut itself), 0 elsewhere. There the
   /// volumes do not partition the kernel support (sum_j V_j gradW_ij != 0), and the
@@ -805,6 +808,7 @@ class SphAle final : public Domain, public ParticleCoupling {
     if (too_many) throw std::length_error("sph-ale: more than 2^32 particle pairs");
   }
 
+  /// docs/theory.md §2.8.
   /// Ghosts mirrored across each non-periodic face from every point (real or an earlier
   /// axis' ghost, which gives edge and corner ghosts) within `reach` of the face.
   void make_ghosts(Real reach) {
@@ -846,6 +850,7 @@ class SphAle final : public Domain, public ParticleCoupling {
     for (std::size_t gi = 0; gi < ghosts_.size(); ++gi) place_ghost(gi);
   }
 
+  /// docs/theory.md §2.7.
   /// L_i = [sum_j vol_j gradW_ij (x) (x_j - x_i)]^-1 (exact gradients of linear fields).
   void renormalisation() {
     const std::size_t np = n_points();
@@ -904,6 +909,7 @@ class SphAle final : public Domain, public ParticleCoupling {
     }
   }
 
+  /// docs/theory.md §5.1 (paper eq. 2 in difference form).
   /// MUSCL gradients of rho and v: sum_j vol_j (Phi_j - Phi_i) gradW_ij (times L_i when
   /// renormalised). Ghost gradients are the mirror images of their parents' (zero for
   /// inlet/outlet ghosts, whose state is imposed), external points have none.
@@ -1072,6 +1078,7 @@ class SphAle final : public Domain, public ParticleCoupling {
     return failed;
   }
 
+  /// docs/theory.md §2.5 and §5.1.
   /// Left (i) and right (j) states reconstructed to the pair midpoint, normal velocities,
   /// and the interface velocity s = v0_ij . n, for pairs [k0, k1).
   template <Limiter L>
@@ -1125,6 +1132,7 @@ class SphAle final : public Domain, public ParticleCoupling {
     }
   }
 
+  /// docs/theory.md §2.2-§2.3 (paper eq. 5); with an overlap §7.3 (paper eq. 10) and §7.4.
   /// d(w Phi)_i/dt = -w_i sum_j vol_j 2 F_ij . gradW_ij; dw_i/dt = w_i sum_j vol_j
   /// (v0_j - v0_i) . gradW_ij; dx_i/dt = v0_i; gravity m_i g. With renormalisation
   /// gradW_ij -> (L_i + L_j)/2 gradW_ij (antisymmetric, so still conservative); the
