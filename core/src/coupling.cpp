@@ -150,8 +150,8 @@ struct CouplingManager::Impl {
   bool have_geometry = false;
   std::vector<Real> key_x, key_w, key_h;
   overlap::CutResult cut;
-  // For totals()/samples() when the particles changed after the last update (e.g. a
-  // re-sort in end_step): recomputed on demand, not counted as a re-tag.
+  // For totals()/samples() when the particles changed after the last update (e.g. moved
+  // in end_step): recomputed on demand, not counted as a re-tag.
   mutable overlap::CutResult scratch_cut;
 
   CouplingStats stats;

@@ -1,6 +1,6 @@
 #pragma once
-// Core API version. Plugins compiled against a different major, or a newer minor,
-// are refused by the loader. Bump MINOR for additions, MAJOR for any change to an
+// Core API version. The loader compares the whole build fingerprint, so a plugin built
+// against any other MAJOR.MINOR is refused (rebuild it). Bump MINOR for additions, MAJOR for any change to an
 // existing interface or struct layout.
 #define PELTON_API_MAJOR 2
 #define PELTON_API_MINOR 0

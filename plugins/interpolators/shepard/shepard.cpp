@@ -22,7 +22,8 @@ SparseWeights Shepard::build(const InterpolationSources& src, std::size_t m, con
       Real w = 0;
       src.kernel->evaluate(dim, src.h[j], 1, &r, &w, nullptr);
       const Real aj = src.volume[j] * w;
-      // Zero-volume sources (particles fully covered by FV cells) act on nobody.
+      // Zero-volume sources act on nobody. (The coupling passes the particles' whole
+      // volumes, so a particle covered by FV cells still feeds the ghost values.)
       if (aj > 0) {
         nb.push_back(j);
         a.push_back(aj);

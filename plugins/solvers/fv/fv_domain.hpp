@@ -1,7 +1,8 @@
 #pragma once
 // One-dimensional finite-volume domain (docs/theory.md §3, paper eq. 7): conserved cell averages
 // (rho, rho u), MUSCL reconstruction of the primitive (rho, u) with two ghost layers and a
-// slope limiter, one batched Riemann call per right-hand side over every face.
+// slope limiter, batched Riemann calls over the faces (one per right-hand side, one per
+// thread's slice of faces above solve_in_slices()'s threshold).
 //
 // Mesh: `cells` cells covering [lower, upper]. With stretching r != 1 the mesh is graded
 // symmetrically about the centre of the region: cell sizes grow by the factor r per cell

@@ -10,8 +10,8 @@
 // "points" are the real particles [0, n), then ghost particles mirrored across the
 // non-periodic faces, then external points (FV cells in a coupling overlap). Ghosts and
 // external points are neighbours only: a pair with j >= n updates i alone.
-// Reconstructed left/right states of ALL pairs go to ONE RiemannSolver::solve() call;
-// the flux is added to i and subtracted from j with the same product w_i w_j, so total
+// Reconstructed left/right states go to RiemannSolver::solve() in blocks of 1024 pairs
+// per slice of particles (docs/adr/0007); the flux is added to i and subtracted from j with the same product w_i w_j, so total
 // mass and momentum are conserved to round-off (periodic faces: minimum image, no ghosts).
 // The pair list is a Verlet list (cell search with a skin, reused while particles move
 // less than half the skin), filtered at every stage, so it always equals a fresh search.
