@@ -53,16 +53,21 @@ std::optional<std::string> check_allocation(std::size_t bytes) {
   return check_allocation(bytes, *available);
 }
 
-// Peak resident memory of the seed solvers, measured in Release for 1D/2D/3D sph-ale
-// (wendland-c2, h = 2 dx and 4 dx) and 1D fv (MUSCL), was 90 to 100 bytes per neighbour
-// pair and 340 bytes per cell; the constants below are 1.3 to 3 times that.
+// Peak resident memory of the seed solvers (Release, /usr/bin/time %M, minus the 7.5 MB of
+// an empty run; wendland-c2, h_over_dx = 1.97, i.e. r = 3.94 spacings), two steps and the
+// final.csv + failed_state.csv written at the end:
+//   sph-ale 1D 1e6 particles 562 B each (7.9 neighbours), 2D 400 x 100 2024 B (48.8),
+//   3D 60 x 15 x 15 11345 B (256): about 300 + 45 per neighbour;
+//   fv 1D 1e6 cells 334 B each.
+// The constants below are 1.5 to 1.8 times that (1D/2D/3D: 920, 3667 and 17825 B at r = 4;
+// 500 B per cell), so that the check refuses what would not fit and only that.
 std::size_t bytes_per_particle(int dim, double support_in_spacings) {
   constexpr double kPi = 3.14159265358979323846;
   const double r = std::clamp(support_in_spacings, 1.0, 64.0);
   const double neighbours = dim <= 1 ? 2.0 * r : dim == 2 ? kPi * r * r : 4.0 / 3.0 * kPi * r * r * r;
-  return static_cast<std::size_t>(400.0 + 120.0 * neighbours);
+  return static_cast<std::size_t>(400.0 + 65.0 * neighbours);
 }
 
-std::size_t bytes_per_cell(int dim) { return 1000 + 500 * static_cast<std::size_t>(std::max(dim - 1, 0)); }
+std::size_t bytes_per_cell(int dim) { return 500 + 500 * static_cast<std::size_t>(std::max(dim - 1, 0)); }
 
 }  // namespace pelton

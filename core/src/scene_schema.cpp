@@ -36,6 +36,10 @@ Schema run_schema() {
   s.integer("checkpoint_keep", "checkpoints kept in the output folder (older ones are removed)")
       .def(std::int64_t{2})
       .at_least(1);
+  s.choice("stop_writes", {"all", "checkpoint", "summary"},
+           "what a run stopped by SIGINT/SIGTERM writes: all (checkpoint, final.csv, summary.json), "
+           "checkpoint (checkpoint, summary.json) or summary (summary.json only)")
+      .def(std::string("all"));
   return s;
 }
 

@@ -44,6 +44,11 @@ using detail::pos_of;
 
 namespace {
 
+/// A bisection's tol must be at least this many ulps of max(|lo|, |hi|), and it may ask
+/// for at most this many halvings of [lo, hi] (docs/studies.md, "Bisection").
+constexpr int kBisectUlps = 4;
+constexpr double kMaxHalvings = 60;
+
 // ---- study file schema --------------------------------------------------------------------
 //
 // The keys the core Schema can express (strings, integers, plain tables) are validated by
@@ -315,6 +320,24 @@ class StudyParser {
     if (!(x.lo < x.hi)) {
       v_.error(b.pos("hi"), fmt::format("{}: hi = {} must be greater than lo = {}", path, detail::format_real(x.hi),
                                         detail::format_real(x.lo)));
+      return;
+    }
+    // The interval can only be halved until its ends are neighbouring doubles: below a few
+    // ulps of the larger end the midpoint equals one of the ends and the bisection would
+    // probe the same value forever (tol = 1e-300 on [0.1, 2] ran 2748 probes at 0.904949).
+    // 60 halvings (a 1e18 narrowing) are also the most a study should ask for: each is a run.
+    const Real scale = std::max(std::abs(x.lo), std::abs(x.hi));
+    const Real finest = kBisectUlps * std::numeric_limits<Real>::epsilon() * scale;
+    const Real halvings = std::ceil(std::log2((x.hi - x.lo) / x.tol));
+    if (x.tol < finest || !(halvings <= kMaxHalvings)) {
+      v_.error(b.pos("tol"),
+               fmt::format("{}: tol = {} needs {} halvings of [{}, {}] ({} probes); doubles near {} resolve only {:.3g} "
+                           "({} ulps) and a bisection is limited to {} halvings; use tol >= {:.3g}",
+                           path, detail::format_real(x.tol), std::isfinite(halvings) ? fmt::format("{:.0f}", halvings) : "inf",
+                           detail::format_real(x.lo), detail::format_real(x.hi),
+                           std::isfinite(halvings) ? fmt::format("{:.0f}", halvings + 2) : "inf",
+                           detail::format_real(scale), finest, kBisectUlps, kMaxHalvings,
+                           std::max(finest, (x.hi - x.lo) / std::exp2(kMaxHalvings))));
       return;
     }
     s.bisect = x;
@@ -927,7 +950,11 @@ struct BisectionState {
   bool stuck = false;  ///< a probe that could not be judged (invalid scene, internal error)
   [[nodiscard]] std::optional<Real> next(const StudyBisection& b) const {
     if (stuck || std::isnan(stable) || std::isnan(unstable) || unstable - stable <= b.tol) return std::nullopt;
-    return 0.5 * (stable + unstable);
+    // A midpoint that is no longer strictly inside the interval (its ends are neighbouring
+    // doubles) would repeat a probe: the bisection cannot progress and stops.
+    const Real mid = 0.5 * (stable + unstable);
+    if (!(mid > stable && mid < unstable)) return std::nullopt;
+    return mid;
   }
 };
 

@@ -65,7 +65,7 @@ TEST(Resources, SceneRefusesParticleCountsBeyondTheMemoryAtTheValue) {
   const auto e = errors(scene("", "particles = 1000000000000\n"));
   ASSERT_EQ(e.size(), 1u);
   EXPECT_EQ(e[0].rfind("scene.toml:9:13: error: domains.sph.particles = 1000000000000 needs about ", 0), 0u) << e[0];
-  EXPECT_NE(e[0].find("GiB available (1e+12 particles in 1D at about 1360 bytes each)"), std::string::npos) << e[0];
+  EXPECT_NE(e[0].find("GiB available (1e+12 particles in 1D at about 920 bytes each)"), std::string::npos) << e[0];
 }
 
 TEST(Resources, SceneCountsTheOtherAxesFromTheAspectRatio) {
@@ -81,7 +81,7 @@ TEST(Resources, SceneCountsTheOtherAxesFromTheAspectRatio) {
   ASSERT_EQ(e.size(), 1u);
   EXPECT_NE(e[0].find("domains.sph.particles = " + std::to_string(per_axis * 2) + " needs about"), std::string::npos)
       << e[0];
-  EXPECT_NE(e[0].find("particles in 2D at about 6431 bytes each"), std::string::npos) << e[0];
+  EXPECT_NE(e[0].find("particles in 2D at about 3667 bytes each"), std::string::npos) << e[0];
   // A thin strip has a hundred times fewer particles across.
   EXPECT_TRUE(errors(scene(thin, too_many)).empty());
 }

@@ -1,5 +1,9 @@
 // Registration of the `sph-ale` solver: schema (the documentation), cross-parameter checks
 // and the factory, which dispatches on the scene dimension.
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
 #include <memory>
 #include <string>
 #include <vector>
@@ -81,8 +85,28 @@ void check_sph(const pelton::Params& p, const pelton::Context& ctx, std::vector<
       // The kernel's own validation reports its problems.
     }
   }
-  if (auto e = pelton::sph::validate(settings_of(p), ctx, support, velocity_entries(p)))
+  if (auto e = pelton::sph::validate(settings_of(p), ctx, support, velocity_entries(p))) {
     out.push_back(p.diag(e->first, e->second));
+    return;
+  }
+  // A spacing the coordinates cannot resolve: below 1e-9 of |x| a position keeps fewer than
+  // 23 bits of the spacing (x + dx == x well before dx reaches one ulp), so neighbour
+  // distances, volumes and the CFL step lose their meaning.
+  constexpr Real kMinRelativeSpacing = 1e-9;
+  const pelton::sph::Lattice l = pelton::sph::make_lattice(ctx.dim, ctx.bounds, p.integer("particles"));
+  static constexpr const char* axes[] = {"x", "y", "z"};
+  for (int d = 0; d < ctx.dim && d < 3; ++d) {
+    const auto a = static_cast<std::size_t>(d);
+    const Real coord = std::max(std::abs(ctx.bounds.lower[a]), std::abs(ctx.bounds.upper[a]));
+    if (l.spacing[a] >= kMinRelativeSpacing * coord) continue;
+    out.push_back(p.diag("particles", fmt::format("{}.particles = {} gives a spacing of {:.3g} m along {} at "
+                                                  "coordinates up to {:.3g} m: below {:g} of them, positions "
+                                                  "cannot resolve it (x + dx rounds to x); use fewer particles "
+                                                  "or move the domain nearer the origin",
+                                                  p.path(), p.integer("particles"), l.spacing[a], axes[a], coord,
+                                                  kMinRelativeSpacing)));
+    return;
+  }
 }
 
 template <int D>
