@@ -39,10 +39,18 @@ std::uint64_t fnv1a(std::string_view bytes) {
 
 const char* byte_order() { return std::endian::native == std::endian::little ? "little" : "big"; }
 
-void append(std::string& out, const std::vector<Real>& v) {
-  if (v.empty()) return;  // data() may be null
-  const auto* p = reinterpret_cast<const char*>(v.data());  // raw bytes: bit-exact doubles
-  out.append(p, v.size() * sizeof(Real));
+std::uint64_t fnv1a_continue(std::uint64_t h, std::string_view bytes) {
+  for (const char c : bytes) {
+    h ^= static_cast<unsigned char>(c);
+    h *= 1099511628211ULL;
+  }
+  return h;
+}
+
+std::string_view bytes_of(const std::vector<Real>& v) {
+  if (v.empty()) return {};  // data() may be null
+  // raw bytes: bit-exact doubles
+  return {reinterpret_cast<const char*>(v.data()), v.size() * sizeof(Real)};
 }
 
 nlohmann::json pairs_json(const std::vector<std::pair<std::string, std::string>>& kv) {
@@ -83,17 +91,26 @@ std::optional<std::size_t> step_of(const fs::path& p) {
 
 }  // namespace
 
+std::optional<std::size_t> checkpoint_step(std::string_view file_name) { return step_of(fs::path(file_name)); }
+
 std::string checkpoint_file_name(std::size_t step) { return fmt::format("{}{:09d}{}", kPrefix, step, kSuffix); }
 
-void write_checkpoint(const fs::path& file, const Checkpoint& c) {
-  std::string payload;
+void write_checkpoint(const fs::path& file, const Checkpoint& c, const std::function<bool()>& stop) {
+  // The payload is hashed and written straight from the arrays: no copy of the state.
+  std::vector<const std::vector<Real>*> arrays;
   nlohmann::json doms = nlohmann::json::array();
   for (const auto& d : c.domains) {
     doms.push_back({{"name", d.name}, {"method", d.method}, {"state", d.state.size()}, {"extra", d.extra.size()}});
-    append(payload, d.state);
-    append(payload, d.extra);
+    arrays.push_back(&d.state);
+    arrays.push_back(&d.extra);
   }
-  append(payload, c.coupling);
+  arrays.push_back(&c.coupling);
+  std::uint64_t hash = 14695981039346656037ULL;
+  std::size_t payload_bytes = 0;
+  for (const auto* v : arrays) {
+    hash = fnv1a_continue(hash, bytes_of(*v));
+    payload_bytes += v->size() * sizeof(Real);
+  }
 
   const auto& k = c.clock;
   nlohmann::json h;
@@ -119,15 +136,20 @@ void write_checkpoint(const fs::path& file, const Checkpoint& c) {
   h["coupling"] = c.coupling.size();
   h["byte_order"] = byte_order();
   h["real_bytes"] = sizeof(Real);
-  h["payload_bytes"] = payload.size();
-  h["payload_fnv1a64"] = fmt::format("{:016x}", fnv1a(payload));
+  h["payload_bytes"] = payload_bytes;
+  h["payload_fnv1a64"] = fmt::format("{:016x}", hash);
   const std::string header = h.dump(1);
-  std::string out = fmt::format("{} {}\n{}\n", kMagic, checkpoint_format, header.size());
-  out += header;
-  out += '\n';
-  out += payload;
-  write_file_atomic(file, out);
+  AtomicFile out(file, stop);
+  out.write(fmt::format("{} {}\n{}\n", kMagic, checkpoint_format, header.size()));
+  out.write(header);
+  out.write("\n");
+  for (const auto* v : arrays) out.write(bytes_of(*v));
+  out.commit();
 }
+
+void write_checkpoint(const fs::path& file, const Checkpoint& c) { write_checkpoint(file, c, {}); }
+
+std::size_t checkpoint_bytes_estimate(std::size_t reals) { return reals * sizeof(Real) + 4096; }
 
 Checkpoint read_checkpoint(const fs::path& file) {
   const std::string name = file.string();
@@ -249,8 +271,17 @@ std::vector<std::pair<std::string, std::string>> scene_values(const Scene& scene
   return out;
 }
 
+std::optional<std::string> restart_end_time_problem(const Checkpoint& c, const Scene& scene) {
+  const Real end_time = scene.run().real("end_time");
+  if (end_time > c.clock.t) return std::nullopt;
+  return fmt::format("run.end_time = {:.6g} s is at or before the checkpoint's time t = {:.6g} s (step {}): "
+                     "there is nothing left to run; give a later run.end_time",
+                     end_time, c.clock.t, c.clock.steps);
+}
+
 bool restart_may_change(std::string_view key) {
-  static constexpr std::string_view free_keys[] = {"run.end_time", "run.max_steps", "run.output_every"};
+  static constexpr std::string_view free_keys[] = {"run.end_time", "run.max_steps", "run.output_every",
+                                                   "run.stop_writes"};
   for (auto k : free_keys)
     if (key == k) return true;
   return key.starts_with("run.checkpoint_");
@@ -259,6 +290,7 @@ bool restart_may_change(std::string_view key) {
 std::vector<std::string> restart_mismatches(const Checkpoint& c, const Scene& scene,
                                             const std::vector<std::pair<std::string, std::string>>& plugins) {
   std::vector<std::string> out;
+  if (auto e = restart_end_time_problem(c, scene)) out.push_back(*e);
   const std::map<std::string, std::string> then(c.scene.begin(), c.scene.end());
   std::map<std::string, std::string> now;
   for (auto& [k, v] : scene_values(scene)) now.emplace(k, v);

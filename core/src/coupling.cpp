@@ -219,6 +219,7 @@ struct CouplingManager::Impl {
             t, m.name, format_point(m.ghost_x.data() + t * static_cast<std::size_t>(dim), dim),
             particles->name);
         f.failure.index = t;
+        f.has_state = false;
         for (int d = 0; d < dim; ++d) f.failure.x[static_cast<std::size_t>(d)] = m.ghost_x[t * static_cast<std::size_t>(dim) + static_cast<std::size_t>(d)];
         return f;
       }
@@ -370,6 +371,7 @@ struct CouplingManager::Impl {
         StepFailure f;
         f.domain = mesh_names.front();
         f.failure.what = fmt::format("coupling: FV stable time step is {} (state not finite?)", dt_fv);
+        f.has_point = f.has_state = false;
         return f;
       }
       // A ratio a hair above an integer is round-off, not a reason for one more substep.
@@ -383,6 +385,7 @@ struct CouplingManager::Impl {
             "{:.3g} s after {} already taken (the FV cells are much finer than the particles; "
             "coarsen the FV region, or raise run.max_steps)",
             max_fv_steps, dt, nsub, dt_fv, stats.substeps);
+        f.has_point = f.has_state = false;
         return f;
       }
       const Real hs = dt / static_cast<Real>(nsub);

@@ -1,12 +1,19 @@
 // The run loop and the run summary.
 #include "pelton/simulation.hpp"
 
+#include <fcntl.h>
 #include <fmt/format.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
+#include <charconv>
 #include <chrono>
 #include <csignal>
 #include <cmath>
+#include <cstring>
+#include <fstream>
 #include <limits>
 #include <nlohmann/json.hpp>
 
@@ -14,6 +21,8 @@
 #include "pelton/output.hpp"
 #include "pelton/parallel.hpp"
 #include "pelton/version.hpp"
+#include "pelton/user_input.hpp"
+#include "provenance.hpp"
 
 namespace pelton {
 
@@ -27,10 +36,22 @@ double seconds_since(Clock::time_point t0) {
 
 nlohmann::json norms_json(const ErrorNorms& n) { return {{"L1", n.L1}, {"L2", n.L2}, {"Linf", n.Linf}}; }
 
+// Only what the failure has: a failure of the whole run names no domain, a failure of a
+// domain as a whole names no point, and a position alone has no state.
 nlohmann::json failure_json(const StepFailure& f, std::size_t step, Real t) {
   const auto& x = f.failure;
-  return {{"domain", f.domain}, {"what", x.what}, {"step", step},      {"time", t},
-          {"index", x.index},   {"x", x.x},       {"rho", x.rho},      {"v", x.v}};
+  nlohmann::json j = {{"what", x.what}, {"step", step}, {"time", t}};
+  if (!f.domain.empty()) j["domain"] = f.domain;
+  if (f.has_point) {
+    j["index"] = x.index;
+    j["x"] = x.x;
+  }
+  if (f.has_point && f.has_state) {
+    j["rho"] = x.rho;
+    j["v"] = x.v;
+  }
+  if (!f.likely_cause.empty()) j["likely_cause"] = f.likely_cause;
+  return j;
 }
 
 std::string signal_name(int sig) {
@@ -46,40 +67,173 @@ std::string signal_name(int sig) {
 
 std::string describe_failure(const StepFailure& f, std::size_t step, Real t) {
   const auto& x = f.failure;
-  return fmt::format("{} in domain '{}' at step {}, t = {:.6g} s: point {} at x = ({:.6g}, {:.6g}, {:.6g}), "
-                     "rho = {:.6g}, v = ({:.6g}, {:.6g}, {:.6g})",
-                     x.what, f.domain, step, t, x.index, x.x[0], x.x[1], x.x[2], x.rho, x.v[0], x.v[1], x.v[2]);
+  std::string s = x.what;
+  if (!f.domain.empty()) s += fmt::format(" in domain '{}'", f.domain);
+  s += fmt::format(" at step {}, t = {:.6g} s", step, t);
+  if (f.has_point) s += fmt::format(": point {} at x = ({:.6g}, {:.6g}, {:.6g})", x.index, x.x[0], x.x[1], x.x[2]);
+  if (f.has_point && f.has_state)
+    s += fmt::format(", rho = {:.6g}, v = ({:.6g}, {:.6g}, {:.6g})", x.rho, x.v[0], x.v[1], x.v[2]);
+  if (!f.likely_cause.empty()) s += "; likely cause: " + f.likely_cause;
+  return s;
+}
+
+/// A failure of the run as a whole (no domain, no point).
+StepFailure run_failure(std::string what) {
+  StepFailure f{"", Failure{std::move(what)}};
+  f.has_point = f.has_state = false;
+  return f;
 }
 
 }  // namespace
 
-void error_norms(const std::vector<std::pair<std::string, Samples>>& samples, const ReferenceSolution& ref,
-                 Real t, const Tait& eos, ErrorNorms& rho, ErrorNorms& u, ErrorNorms& p) {
-  Real wsum = 0;
-  rho = u = p = ErrorNorms{};
-  std::array<Real, 3> vref{0, 0, 0};
-  for (const auto& [name, s] : samples) {
-    const auto dim = static_cast<std::size_t>(s.dim);
-    for (std::size_t i = 0; i < s.size(); ++i) {
-      const Real w = s.weight[i];
-      if (!(w > 0)) continue;
-      Real rr = 0;
-      ref(&s.x[i * dim], t, rr, vref.data());
-      const Real er = std::abs(s.rho[i] - rr);
-      const Real eu = std::abs(s.v[i * dim] - vref[0]);
-      const Real ep = std::abs(s.p[i] - eos.pressure(rr));
-      wsum += w;
-      rho.L1 += w * er, u.L1 += w * eu, p.L1 += w * ep;
-      rho.L2 += w * er * er, u.L2 += w * eu * eu, p.L2 += w * ep * ep;
-      rho.Linf = std::max(rho.Linf, er), u.Linf = std::max(u.Linf, eu), p.Linf = std::max(p.Linf, ep);
+std::string progress_duration_text(double s) {
+  if (!std::isfinite(s) || s > 1e6) return "> 1e6 s";
+  if (s < 0) s = 0;
+  if (s < 100) return fmt::format("{:.1f} s", s);
+  if (s < 2 * 3600.0) return fmt::format("{:.1f} min", s / 60);
+  if (s < 2 * 86400.0) return fmt::format("{:.1f} h", s / 3600);
+  return fmt::format("{:.1f} days", s / 86400);
+}
+
+namespace {
+
+std::string bytes_text(double b) {
+  if (b < 1e3) return fmt::format("{:.0f} B", b);
+  if (b < 1e6) return fmt::format("{:.0f} kB", b / 1e3);
+  if (b < 1e9) return fmt::format("{:.0f} MB", b / 1e6);
+  return fmt::format("{:.1f} GB", b / 1e9);
+}
+
+}  // namespace
+
+Real next_scheduled_time(Real next, Real every, Real now) {
+  Real n = next + every;
+  if (!(n > now)) {
+    const Real skip = std::floor((now - next) / every) + 1;  // intervals to jump, >= 1
+    n = next + skip * every;
+    if (!(n > now)) n = next + (skip + 1) * every;
+  }
+  if (!(n > now) || !std::isfinite(n)) n = std::nextafter(now, std::numeric_limits<Real>::infinity());
+  return n;
+}
+
+namespace {
+
+namespace fs = std::filesystem;
+
+/// Removes Pelton's own files of an earlier run from `dir` (is_pelton_output(); nothing
+/// else is touched) and returns their names. A restart (`from`, read from `from_file`) keeps
+/// the checkpoints up to its own step and the snapshots numbered below its next snapshot,
+/// with their rows of the snapshot index.
+std::vector<std::string> remove_earlier_outputs(const fs::path& dir, const Checkpoint* from, const fs::path& from_file) {
+  std::vector<fs::path> doomed;
+  std::error_code ec;
+  for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
+    const std::string name = it->path().filename().string();
+    std::error_code e2;
+    if (!is_pelton_output(name) || !it->is_regular_file(e2)) continue;
+    if (from) {
+      if (fs::equivalent(it->path(), from_file, e2)) continue;
+      if (const auto st = checkpoint_step(name); st && *st <= from->clock.steps) continue;
+      if (const auto pn = profile_number(name); pn && *pn < from->clock.snapshot) continue;
+      if (name == profile_index_name) continue;  // trimmed below
+    }
+    doomed.push_back(it->path());
+  }
+  std::vector<std::string> removed;
+  for (const auto& f : doomed) {
+    std::error_code e2;
+    if (fs::remove(f, e2)) removed.push_back(f.filename().string());
+  }
+  const auto index = dir / profile_index_name;
+  if (from && fs::exists(index, ec)) {
+    // Keep the header and the rows of the snapshots that were kept.
+    std::ifstream in(index);
+    std::string line, kept;
+    std::size_t dropped = 0;
+    for (bool header = true; std::getline(in, line); header = false) {
+      std::size_t n = 0;
+      const auto [end, err] = std::from_chars(line.data(), line.data() + line.size(), n);
+      const bool keep = header || (err == std::errc{} && end != line.data() + line.size() && *end == ',' &&
+                                   n < from->clock.snapshot);
+      if (keep) kept += line + "\n";
+      else ++dropped;
+    }
+    in.close();
+    if (dropped > 0) {
+      write_file_atomic(index, kept);
+      removed.push_back(fmt::format("{} ({} row{})", profile_index_name, dropped, dropped == 1 ? "" : "s"));
     }
   }
+  std::sort(removed.begin(), removed.end());
+  return removed;
+}
+
+/// Adds a row to the snapshot index `dir`/profiles.csv (snapshot,file,t,step), creating it
+/// with its header. The profile is in place before its row, and each row is one write(2)
+/// in append mode, so a reader never sees a half row or a row naming a missing file.
+void append_profile_index(const fs::path& dir, std::size_t snapshot, const std::string& file, Real t, std::size_t step) {
+  const auto path = dir / profile_index_name;
+  const int fd = ::open(path.c_str(), O_WRONLY | O_APPEND | O_CREAT | O_CLOEXEC, 0644);
+  if (fd < 0) throw std::runtime_error(fmt::format("cannot write {} ({})", path.string(), std::strerror(errno)));
+  struct stat st {};
+  std::string row = ::fstat(fd, &st) == 0 && st.st_size == 0 ? "snapshot,file,t,step\n" : "";
+  row += fmt::format("{},{},{:.17g},{}\n", snapshot, file, t, step);
+  const ::ssize_t w = ::write(fd, row.data(), row.size());
+  ::close(fd);
+  if (w != static_cast<::ssize_t>(row.size())) throw std::runtime_error(fmt::format("cannot write {}", path.string()));
+}
+
+/// The largest CFL number measured stable for a method and integrator on the seed shock
+/// tube (docs/stability.md, the smallest over the Riemann solvers); 0: not measured.
+Real measured_stable_cfl(const std::string& method, TimeScheme scheme) {
+  const bool sph = method == "sph", fv = method == "fv";
+  switch (scheme) {
+    case TimeScheme::euler:
+      return sph ? 0.1742 : fv ? 0.575 : 0;
+    case TimeScheme::ssp_rk2:
+      return sph ? 1.466 : fv ? 0.9906 : 0;
+    case TimeScheme::ssp_rk3:
+      return sph ? 1.807 : fv ? 1.273 : 0;
+  }
+  return 0;
+}
+
+}  // namespace
+
+void ErrorNormSums::add(const Samples& s, const ReferenceSolution& ref, Real t, const Tait& eos) {
+  std::array<Real, 3> vref{0, 0, 0};
+  const auto dim = static_cast<std::size_t>(s.dim);
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    const Real w = s.weight[i];
+    if (!(w > 0)) continue;
+    Real rr = 0;
+    ref(&s.x[i * dim], t, rr, vref.data());
+    const Real er = std::abs(s.rho[i] - rr);
+    const Real eu = std::abs(s.v[i * dim] - vref[0]);
+    const Real ep = std::abs(s.p[i] - eos.pressure(rr));
+    wsum += w;
+    rho.L1 += w * er, u.L1 += w * eu, p.L1 += w * ep;
+    rho.L2 += w * er * er, u.L2 += w * eu * eu, p.L2 += w * ep * ep;
+    rho.Linf = std::max(rho.Linf, er), u.Linf = std::max(u.Linf, eu), p.Linf = std::max(p.Linf, ep);
+  }
+}
+
+void ErrorNormSums::finish(ErrorNorms& rho_out, ErrorNorms& u_out, ErrorNorms& p_out) const {
+  rho_out = rho, u_out = u, p_out = p;
   if (wsum > 0) {
-    for (ErrorNorms* n : {&rho, &u, &p}) {
+    for (ErrorNorms* n : {&rho_out, &u_out, &p_out}) {
       n->L1 /= wsum;
       n->L2 = std::sqrt(n->L2 / wsum);
     }
   }
+}
+
+void error_norms(const std::vector<std::pair<std::string, Samples>>& samples, const ReferenceSolution& ref,
+                 Real t, const Tait& eos, ErrorNorms& rho, ErrorNorms& u, ErrorNorms& p) {
+  ErrorNormSums sums;
+  for (const auto& [name, s] : samples) sums.add(s, ref, t, eos);
+  sums.finish(rho, u, p);
 }
 
 Simulation::Simulation(const Scene& scene, Registry& registry)
@@ -111,8 +265,24 @@ Simulation::~Simulation() {
 
 std::vector<std::pair<std::string, Samples>> Simulation::samples() const {
   std::vector<std::pair<std::string, Samples>> out;
-  for (const auto& [n, d] : domains_) out.emplace_back(n, coupling_ ? coupling_->samples(n) : d->samples());
+  for (std::size_t k = 0; k < domains_.size(); ++k) out.emplace_back(domains_[k].first, samples(k));
   return out;
+}
+
+Samples Simulation::samples(std::size_t k) const {
+  const auto& [n, d] = domains_.at(k);
+  return coupling_ ? coupling_->samples(n) : d->samples();
+}
+
+void Simulation::write_samples_csv(const std::filesystem::path& file, const std::function<bool()>& stop,
+                                   ErrorNormSums* norms, Real t) const {
+  SamplesCsvWriter csv(file, stop);
+  for (std::size_t k = 0; k < domains_.size(); ++k) {
+    const Samples s = samples(k);  // one domain at a time: never a copy of every domain
+    if (norms) norms->add(s, scene_.reference(), t, ctx_.eos);
+    csv.add(domains_[k].first, s);
+  }
+  csv.commit();
 }
 
 Totals Simulation::totals() const {
@@ -179,6 +349,9 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
   const Real checkpoint_every = run.real("checkpoint_every");
   const double checkpoint_wall = run.real("checkpoint_wall_interval");
   const auto checkpoint_keep = static_cast<std::size_t>(run.integer("checkpoint_keep"));
+  // What a stop by a signal writes besides summary.json: "all" (checkpoint, final.csv),
+  // "checkpoint", or "summary" (nothing else).
+  const std::string stop_writes = run.has("stop_writes") ? run.string("stop_writes") : "all";
   Integrator integrator(*time_scheme_from_string(run.string("integrator")));
   if (coupling_) coupling_->limit_fv_steps(max_steps);
 
@@ -188,7 +361,23 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
     ptrs.push_back(d.get());
     names.push_back(n);
   }
-  if (opt.write_files) std::filesystem::create_directories(opt.output_dir);
+  if (ctl.restart) {
+    // Before anything is written: a restart with nothing to run is an input error (exit 2).
+    if (auto e = restart_end_time_problem(*ctl.restart, scene_))
+      throw CheckpointError(fmt::format("{}: error: cannot restart from this checkpoint: {}", ctl.restart_file.string(), *e));
+  }
+  if (opt.write_files) {
+    std::filesystem::create_directories(opt.output_dir);
+    // The folder holds this run's files only (a restart keeps what it continues from).
+    const auto removed = remove_earlier_outputs(opt.output_dir, ctl.restart.get(), ctl.restart_file);
+    if (!removed.empty()) {
+      std::string list;
+      for (std::size_t i = 0; i < removed.size() && i < 12; ++i) list += (i ? ", " : "") + removed[i];
+      if (removed.size() > 12) list += fmt::format(" and {} more", removed.size() - 12);
+      log().info("removed {} file{} of an earlier run from {}: {}", removed.size(), removed.size() == 1 ? "" : "s",
+                 opt.output_dir.string(), list);
+    }
+  }
 
   RunResult r;
   for (auto* d : ptrs) r.points += d->points();
@@ -222,6 +411,22 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
   Real& next_checkpoint = clock.next_checkpoint;
   const Real t_tol = 1e-12 * end_time;
   const double wall_before = clock.wall_time_s;
+  std::size_t last_checkpoint_step = std::numeric_limits<std::size_t>::max();
+  auto interrupted = [&] { return ctl.interrupt && ctl.interrupt->load() != 0; };
+
+  if (opt.write_files) {
+    // What a stop would cost, so that a user can bound it (run.stop_writes).
+    std::size_t reals = 0;
+    for (auto* d : ptrs) reals += d->state().size() + d->checkpoint_extra().size();
+    const double ck = static_cast<double>(checkpoint_bytes_estimate(reals));
+    const double csv = static_cast<double>(r.points) * static_cast<double>(samples_csv_row_bytes(ctx_.dim));
+    const std::string what =
+        stop_writes == "all"         ? fmt::format("a checkpoint (~{}), final.csv (~{}) and summary.json", bytes_text(ck), bytes_text(csv))
+        : stop_writes == "checkpoint" ? fmt::format("a checkpoint (~{}) and summary.json", bytes_text(ck))
+                                      : std::string("summary.json only");
+    log().info("a stop by SIGINT/SIGTERM ends the current step and writes {} (run.stop_writes = \"{}\")", what,
+               stop_writes);
+  }
 
   auto write_checkpoint_now = [&] {
     if (!opt.write_files) return;
@@ -230,6 +435,7 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
     k.wall_time_s = wall_before + seconds_since(start);
     const auto file = opt.output_dir / checkpoint_file_name(r.steps);
     write_checkpoint(file, checkpoint(k));
+    last_checkpoint_step = r.steps;
     r.checkpoints.push_back(file);
     auto all = list_checkpoints(opt.output_dir);
     for (std::size_t i = 0; i + checkpoint_keep < all.size(); ++i) {
@@ -239,8 +445,20 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
     log().debug("checkpoint {} at t = {:.6g} s", file.string(), t);
   };
 
-  auto write_profile = [&](const std::string& file) {
-    if (opt.write_files) write_file_atomic(opt.output_dir / file, samples_csv(samples(), ctx_.eos));
+  // Writes the next profile_NNNN.csv and its index row. False: a stop request came while
+  // writing it; nothing was written and the snapshot is still due (a restart writes it).
+  auto write_profile = [&]() -> bool {
+    if (opt.write_files) {
+      const std::string file = fmt::format("profile_{:04d}.csv", snapshot);
+      try {
+        write_samples_csv(opt.output_dir / file, interrupted);
+      } catch (const WriteInterrupted&) {
+        return false;
+      }
+      append_profile_index(opt.output_dir, snapshot, file, t, r.steps);
+    }
+    ++snapshot;
+    return true;
   };
   for (const auto& [n, d] : domains_)
     if (auto f = d->check()) r.failure = StepFailure{n, *f};
@@ -257,14 +475,19 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
   };
   save_good();
 
-  auto interrupted = [&] { return ctl.interrupt && ctl.interrupt->load() != 0; };
-  while (!r.failure && t < end_time - t_tol) {
+  // A snapshot due at the checkpoint's time (a stop came while it was being written).
+  if (ctl.restart && t >= next_output - t_tol) {
+    if (write_profile()) next_output = next_scheduled_time(next_output, output_every, t + t_tol);
+    else r.signal = ctl.interrupt->load();
+  }
+  Real dt_max = 0, dt_last = 0;  // stable steps of this segment, for the failure diagnostic
+  while (!r.failure && !r.signal && t < end_time - t_tol) {
     if (interrupted()) {
       r.signal = ctl.interrupt->load();
       break;
     }
     if (r.steps >= max_steps) {
-      r.failure = StepFailure{"", Failure{fmt::format("run.max_steps = {} reached before end_time", max_steps)}};
+      r.failure = run_failure(fmt::format("run.max_steps = {} reached before end_time", max_steps));
       break;
     }
     Real dt = std::numeric_limits<Real>::infinity();
@@ -274,9 +497,11 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
       for (auto* d : ptrs) dt = std::min(dt, d->stable_dt(cfl));
     }
     if (!(dt > 0) || !std::isfinite(dt)) {
-      r.failure = StepFailure{"", Failure{fmt::format("time step collapsed (dt = {})", dt)}};
+      r.failure = run_failure(fmt::format("time step collapsed (dt = {})", dt));
       break;
     }
+    dt_max = std::max(dt_max, dt);
+    dt_last = dt;
     dt = std::min(dt, end_time - t);
     std::optional<StepFailure> f =
         coupling_ ? coupling_->advance(integrator, t, dt, cfl) : integrator.step(ptrs, names, t, dt);
@@ -292,12 +517,18 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
     }
     if (r.failure) break;
     save_good();
-    if (t >= next_output - t_tol) {
-      write_profile(fmt::format("profile_{:04d}.csv", snapshot++));
-      while (next_output <= t + t_tol) next_output += output_every;
-    }
+    // At most one snapshot and one checkpoint per step, whatever the intervals; the next
+    // times are computed, not found by repeated addition (which stalls below the spacing
+    // of doubles at t).
     const bool checkpoint_due = t >= next_checkpoint - t_tol;
-    if (checkpoint_due) while (next_checkpoint <= t + t_tol) next_checkpoint += checkpoint_every;
+    if (checkpoint_due) next_checkpoint = next_scheduled_time(next_checkpoint, checkpoint_every, t + t_tol);
+    if (t >= next_output - t_tol) {
+      if (!write_profile()) {
+        r.signal = ctl.interrupt->load();
+        break;
+      }
+      next_output = next_scheduled_time(next_output, output_every, t + t_tol);
+    }
     if (checkpoint_due || (checkpoint_wall > 0 && seconds_since(last_checkpoint_wall) >= checkpoint_wall)) {
       write_checkpoint_now();
       last_checkpoint_wall = Clock::now();
@@ -305,15 +536,20 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
     if (opt.progress && seconds_since(last_progress) > 2.0) {
       last_progress = Clock::now();
       const double el = seconds_since(start);
-      const double eta = t > t_start ? el * (end_time - t) / (t - t_start) : 0.0;
-      log().info("t = {:.4g} s ({:.1f} %), step {}, dt = {:.3g} s, elapsed {:.1f} s, ETA {:.1f} s", t,
-                 100.0 * t / end_time, r.steps, dt, el, eta);
+      const double eta = t > t_start ? el * ((end_time - t) / (t - t_start)) : 0.0;
+      log().info("t = {:.4g} s ({:.1f} %), step {}, dt = {:.3g} s, elapsed {}, ETA {}", t, 100.0 * t / end_time,
+                 r.steps, dt, progress_duration_text(el), progress_duration_text(eta));
     }
   }
+  const bool stopping = r.signal && !r.failure;
+  const auto stop_began = Clock::now();
+  constexpr double stop_budget_s = 3.5;  // a stop ends within 5 s of the signal (docs/checkpoints.md)
   if (r.signal && !r.failure) {
     // At a step boundary: the current state is a good one, and the run can continue from it.
     try {
-      write_checkpoint_now();
+      const auto c0 = Clock::now();
+      if (stop_writes != "summary" && last_checkpoint_step != r.steps) write_checkpoint_now();
+      log().debug("stop checkpoint written in {:.3f} s", seconds_since(c0));
     } catch (const std::exception& e) {
       log().error("could not write the checkpoint of the interrupted run: {}", e.what());
     }
@@ -324,6 +560,29 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
   r.end_time = t;
   r.failure_time = t;
   r.exit_code = r.failure ? 3 : r.signal ? 128 + r.signal : 0;
+  if (r.failure) {
+    // Name the likely cause next to the solver's message: a time step above the stable CFL
+    // number of the integrator, or a state that grew without bound (its signal speed, hence
+    // its stable step, changed by a large factor), unless the failure is a step budget.
+    auto& f = *r.failure;
+    const bool budget = f.failure.what.starts_with("run.max_steps");
+    Real limit = 0;
+    std::string method;
+    for (auto* d : ptrs) {
+      const Real l = measured_stable_cfl(d->method(), integrator.scheme());
+      if (l > 0 && (limit == 0 || l < limit)) limit = l, method = d->method();
+    }
+    std::vector<std::string> causes;
+    if (!budget && limit > 0 && cfl > limit)
+      causes.push_back(fmt::format("the time step is above the stable limit: run.cfl = {:.4g} exceeds {:.4g}, the largest "
+                                   "CFL number measured stable for {} on {} (docs/stability.md); lower run.cfl",
+                                   cfl, limit, run.string("integrator"), method == "sph" ? "SPH-ALE" : "FV"));
+    if (!budget && dt_last > 0 && dt_max > 8 * dt_last)
+      causes.push_back(fmt::format("the state grew without bound before the failure: the stable time step fell from "
+                                   "{:.3g} s to {:.3g} s (the fastest signal speed grew {:.3g} times)",
+                                   dt_max, dt_last, dt_max / dt_last));
+    for (const auto& c : causes) f.likely_cause += (f.likely_cause.empty() ? "" : "; ") + c;
+  }
   if (r.failure) log().error("numerical failure: {}", describe_failure(*r.failure, r.steps, t));
 
   bool rolled_back = false;
@@ -331,7 +590,7 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
     // Keep the failed state for diagnosis, then roll back to the last good one.
     if (opt.write_files) {
       try {
-        write_file_atomic(opt.output_dir / "failed_state.csv", samples_csv(samples(), ctx_.eos));
+        write_samples_csv(opt.output_dir / "failed_state.csv");
       } catch (const std::exception& e) {
         log().warn("could not write failed_state.csv: {}", e.what());
       }
@@ -347,6 +606,7 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
     if (rolled_back) t = t_good;
     r.end_time = t;
   }
+  last_good = {};  // no longer needed: its memory goes back before the output is written
 
   const Totals t1 = totals();
   r.mass_drift = t0.mass != 0 ? (t1.mass - t0.mass) / t0.mass : t1.mass;
@@ -360,16 +620,54 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
     }
     r.momentum_drift = std::sqrt(dp) / std::max(std::sqrt(p0), std::abs(t0.mass) * ctx_.eos.c0);
   }
-  const auto samp = samples();
-  if (scene_.reference()) {
+  // final.csv is streamed domain by domain (one domain's samples in memory at a time, never
+  // one string of the whole file), and the error norms are taken from the same samples.
+  // A stop with run.stop_writes = "checkpoint" or "summary" does not write final.csv; a
+  // stop's final.csv is abandoned (no partial file) if it is not complete stop_budget_s
+  // after the stop began. A write error goes to summary.json's write_errors.
+  const bool write_final = opt.write_files && !(stopping && stop_writes != "all");
+  std::optional<std::string> final_csv_error;
+  std::optional<ErrorNormSums> sums;
+  if (scene_.reference()) sums.emplace();
+  if (write_final) {
+    const auto w0 = Clock::now();
+    try {
+      write_samples_csv(opt.output_dir / "final.csv", [&] { return stopping && seconds_since(stop_began) > stop_budget_s; },
+                        sums ? &*sums : nullptr, t);
+      r.final_csv_written = true;
+      log().debug("final.csv written in {:.3f} s", seconds_since(w0));
+    } catch (const WriteInterrupted&) {
+      log().warn("final.csv abandoned: not complete {:.1f} s after the stop (the checkpoint holds the state; "
+                 "run.stop_writes = \"checkpoint\" skips it)", stop_budget_s);
+    } catch (const std::exception& e) {
+      final_csv_error = fmt::format("{}: {}", (opt.output_dir / "final.csv").string(), e.what());
+    }
+  }
+  if (sums && !r.final_csv_written && stopping && write_final) {
+    sums.reset();  // a stop out of time: no second pass over the samples for the norms
+  } else if (sums && !r.final_csv_written) {
+    sums.emplace();
+    for (std::size_t k = 0; k < domains_.size(); ++k) sums->add(samples(k), scene_.reference(), t, ctx_.eos);
+  }
+  if (sums) {
     ErrorNorms er, eu, ep;
-    error_norms(samp, scene_.reference(), t, ctx_.eos, er, eu, ep);
+    sums->finish(er, eu, ep);
     r.err_rho = er, r.err_u = eu, r.err_p = ep;
   }
   if (coupling_) r.coupling = coupling_->stats();
 
   if (opt.write_files) {
-    write_file_atomic(opt.output_dir / "final.csv", samples_csv(samp, ctx_.eos));
+    // A write that fails (disk full) does not stop the next one, and the error names the
+    // file: final.csv lost still leaves summary.json, and what was written before stays.
+    std::vector<std::string> write_errors;
+    const auto write_output = [&](const char* name, std::string_view content) {
+      try {
+        write_file_atomic(opt.output_dir / name, content);
+      } catch (const std::exception& e) {
+        write_errors.push_back(fmt::format("{}: {}", (opt.output_dir / name).string(), e.what()));
+      }
+    };
+    if (final_csv_error) write_errors.push_back(*final_csv_error);  // final.csv: written above
     nlohmann::json j;
     j["pelton_version"] = PELTON_VERSION_STRING;
     j["scene"] = scene_.file();
@@ -381,6 +679,9 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
     std::vector<std::string> ckpts;
     for (const auto& c : r.checkpoints) ckpts.push_back(c.filename().string());
     j["checkpoints"] = ckpts;
+    j["stop_writes"] = stop_writes;
+    j["final_csv_written"] = r.final_csv_written;
+    if (snapshot > 0) j["profiles_index"] = "profiles.csv";
     if (r.signal)
       j["interrupted"] = {{"signal", r.signal},
                           {"name", signal_name(r.signal)},
@@ -430,7 +731,16 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
       j["failure"]["final_csv_is_last_good_state"] = rolled_back;
       j["failure"]["failed_state_csv"] = "failed_state.csv";
     }
-    write_file_atomic(opt.output_dir / "summary.json", j.dump(2) + "\n");
+    // What produced this result (`pelton run summary.json` runs it again), and the units.
+    j["provenance"] = detail::provenance_json(scene_, registry_.loaded_plugin_versions());
+    j["units"] = detail::summary_units(scene_.dim());
+    if (!write_errors.empty()) j["write_errors"] = write_errors;
+    write_output("summary.json", j.dump(2) + "\n");
+    if (!write_errors.empty()) {
+      std::string msg = "could not write the results: " + write_errors.front();
+      for (std::size_t i = 1; i < write_errors.size(); ++i) msg += "; " + write_errors[i];
+      throw OutputError(msg);
+    }
   }
   return r;
 }

@@ -100,7 +100,7 @@ TEST(Scene, DidYouMeanForKeyChoiceAndComponent) {
   EXPECT_EQ(e[1],
             "scene.toml:2:1: error: unknown key run.end_tme; did you mean 'end_time'? valid: cfl, checkpoint_every, "
             "checkpoint_keep, checkpoint_wall_interval, dimension, end_time, "
-            "integrator, max_steps, output_every");
+            "integrator, max_steps, output_every, stop_writes");
   EXPECT_EQ(e[2],
             "scene.toml:3:14: error: invalid choice 'ssp_rk3' for run.integrator; did you mean 'ssp-rk3'? valid: euler, "
             "ssp-rk2, ssp-rk3");

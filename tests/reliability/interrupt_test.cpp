@@ -18,6 +18,7 @@
 #include <thread>
 #include <vector>
 
+#include "run_command.hpp"
 #include "test_files.hpp"
 
 namespace fs = std::filesystem;
@@ -45,18 +46,7 @@ std::vector<std::string> run_args(const fs::path& out, const std::vector<std::st
   return a;
 }
 
-pid_t spawn(const std::vector<std::string>& args) {
-  const pid_t pid = ::fork();
-  if (pid == 0) {
-    std::vector<char*> argv;
-    for (const auto& s : args) argv.push_back(const_cast<char*>(s.c_str()));
-    argv.push_back(nullptr);
-    ::setenv("PELTON_PLUGIN_PATH", "", 1);
-    ::execv(argv[0], argv.data());
-    ::_exit(127);
-  }
-  return pid;
-}
+pid_t spawn(const std::vector<std::string>& args) { return pelton_test::spawn_process(args); }
 
 /// Exit code, or -signal when the process was killed by a signal.
 int wait_exit(pid_t pid) {

@@ -8,7 +8,9 @@
 // the byte length of a JSON header, the header, then the arrays as raw IEEE-754 doubles
 // in the byte order the header names, checked by a 64-bit FNV-1a hash of the payload.
 #include <filesystem>
+#include <functional>
 #include <limits>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -58,8 +60,13 @@ struct Checkpoint {
   std::vector<Real> coupling;  ///< CouplingManager::checkpoint()
 };
 
-/// Atomic (temporary file + rename). Throws std::runtime_error when the file cannot be written.
+/// Atomic (temporary file + rename), streamed from the arrays (no copy of the payload).
+/// Throws std::runtime_error when the file cannot be written.
 void write_checkpoint(const std::filesystem::path& file, const Checkpoint& c);
+/// The same, abandoned (WriteInterrupted, no file) when `stop` returns true at a flush.
+void write_checkpoint(const std::filesystem::path& file, const Checkpoint& c, const std::function<bool()>& stop);
+/// Size of a checkpoint holding `reals` reals (payload plus a header allowance).
+[[nodiscard]] std::size_t checkpoint_bytes_estimate(std::size_t reals);
 /// Throws CheckpointError for a missing, truncated, corrupted or foreign file.
 [[nodiscard]] Checkpoint read_checkpoint(const std::filesystem::path& file);
 
@@ -68,14 +75,19 @@ void write_checkpoint(const std::filesystem::path& file, const Checkpoint& c);
 [[nodiscard]] std::filesystem::path find_checkpoint(const std::filesystem::path& path);
 /// checkpoint_<step>.ckpt
 [[nodiscard]] std::string checkpoint_file_name(std::size_t step);
+/// The step of a checkpoint_<step>.ckpt file name; nullopt for other names.
+[[nodiscard]] std::optional<std::size_t> checkpoint_step(std::string_view file_name);
 /// The checkpoints in `dir`, oldest (lowest step) first.
 [[nodiscard]] std::vector<std::filesystem::path> list_checkpoints(const std::filesystem::path& dir);
 
 /// Every key of the validated scene with its value as TOML, in a stable order.
 [[nodiscard]] std::vector<std::pair<std::string, std::string>> scene_values(const Scene& scene);
 /// Keys a restart may change: how long to run and what to write (run.end_time,
-/// run.max_steps, run.output_every, run.checkpoint_*). Everything else is physics.
+/// run.max_steps, run.output_every, run.stop_writes, run.checkpoint_*). Everything else is physics.
 [[nodiscard]] bool restart_may_change(std::string_view key);
+/// The restart would have nothing to run: the scene's run.end_time is at or before the
+/// checkpoint's time. The message gives both times (restart_mismatches() includes it).
+[[nodiscard]] std::optional<std::string> restart_end_time_problem(const Checkpoint& c, const Scene& scene);
 /// Why `c` cannot continue `scene` with these plugins: one line per difference (scene keys
 /// with both values, plugin versions, Pelton version); empty when the restart is exact.
 [[nodiscard]] std::vector<std::string> restart_mismatches(

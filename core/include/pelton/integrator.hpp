@@ -15,10 +15,18 @@ enum class TimeScheme { euler, ssp_rk2, ssp_rk3 };
 std::optional<TimeScheme> time_scheme_from_string(std::string_view s);
 inline constexpr const char* time_scheme_names[] = {"euler", "ssp-rk2", "ssp-rk3"};
 
-/// A failure with the domain it happened in.
+/// A failure with the domain it happened in (empty: a failure of the run as a whole, such
+/// as run.max_steps or a collapsed time step).
 struct StepFailure {
   std::string domain;
   Failure failure;
+  /// Which parts of `failure` describe a point: its index and position (false for failures
+  /// of a domain as a whole), and its state rho, v (false when only a position is known).
+  bool has_point = true;
+  bool has_state = true;
+  /// Why it probably happened, when the run loop can tell (e.g. a time step above the
+  /// stable CFL number); printed next to `failure.what`.
+  std::string likely_cause = {};
 };
 
 class Integrator {

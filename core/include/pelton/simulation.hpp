@@ -4,6 +4,7 @@
 // writes outputs (final.csv, summary.json) into the output folder.
 #include <atomic>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -39,6 +40,15 @@ struct ErrorNorms {
   Real L1 = 0, L2 = 0, Linf = 0;
 };
 
+/// Running sums of error_norms(), fed one domain's samples at a time (same bits as
+/// error_norms() over the same domains in the same order).
+struct ErrorNormSums {
+  Real wsum = 0;
+  ErrorNorms rho, u, p;
+  void add(const Samples& s, const ReferenceSolution& ref, Real t, const Tait& eos);
+  void finish(ErrorNorms& rho_out, ErrorNorms& u_out, ErrorNorms& p_out) const;
+};
+
 struct RunResult {
   int exit_code = 0;  ///< 0 ok, 3 numerical failure, 128 + signal when interrupted
   std::size_t steps = 0;
@@ -52,6 +62,9 @@ struct RunResult {
   std::optional<CouplingStats> coupling;
   int signal = 0;  ///< the signal that interrupted the run (0: not interrupted)
   std::vector<std::filesystem::path> checkpoints;  ///< written by this run, in order
+  /// final.csv was written (false: not asked for, run.stop_writes, or abandoned by a stop
+  /// that ran out of its time budget).
+  bool final_csv_written = false;
 };
 
 class Simulation {
@@ -68,6 +81,13 @@ class Simulation {
   [[nodiscard]] const CouplingManager* coupling() const { return coupling_.get(); }
   /// Samples of every domain with composite norm weights, for output and error norms.
   [[nodiscard]] std::vector<std::pair<std::string, Samples>> samples() const;
+  /// Samples of domain k alone.
+  [[nodiscard]] Samples samples(std::size_t k) const;
+  /// Streams the samples CSV of every domain to `file` (atomically), one domain's samples
+  /// in memory at a time; adds them to `norms` (against the reference at t) when given.
+  /// Throws WriteInterrupted when `stop` returns true while writing (no file is left).
+  void write_samples_csv(const std::filesystem::path& file, const std::function<bool()>& stop = {},
+                         ErrorNormSums* norms = nullptr, Real t = 0) const;
   [[nodiscard]] Totals totals() const;
 
   /// Everything needed to continue from the current state (at a step boundary).
@@ -84,6 +104,16 @@ class Simulation {
   std::unique_ptr<CouplingManager> coupling_;
   std::shared_ptr<Interpolator> interpolator_;
 };
+
+/// The first time of the schedule next, next + every, next + 2 every, ... after `now`,
+/// computed without repeated addition (an interval below the spacing of doubles at `now`
+/// adds nothing, and a loop of additions would never end). When the schedule cannot be
+/// represented that finely, the next double after `now`: an output is then due at every
+/// step, never more than one. When one interval passed, it is next + every (one addition).
+[[nodiscard]] Real next_scheduled_time(Real next, Real every, Real now);
+/// A wall-clock duration of bounded width for the progress line: "12.3 s", "4.5 min",
+/// "2.0 h", "3.1 days", or "> 1e6 s" (also for inf and NaN).
+[[nodiscard]] std::string progress_duration_text(double seconds);
 
 /// Error norms of a sample set against the reference at time t (volume-weighted:
 /// L1 = sum w|e| / sum w, L2 = sqrt(sum w e^2 / sum w), Linf = max |e| over w > 0).
