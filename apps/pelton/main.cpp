@@ -1,26 +1,37 @@
-// pelton: command-line driver. Exit codes: 0 success, 1 internal error, 2 bad input
-// (scene, override, plugin, checkpoint), 3 numerical failure (or failed self-test
-// checks: 1), 128 + signal when a run was interrupted (130 SIGINT, 143 SIGTERM).
+// pelton: command-line driver. Exit codes (docs/scenes.md, "Exit codes"):
+//   0 success; 1 failed self-test checks; 2 bad input (scene, override, plugin,
+//   checkpoint, summary, a path given on the command line, OMP settings) found before
+//   anything runs; 3 numerical failure; 4 the results could not be written (disk full:
+//   the message names the file) or another system error (out of memory, an unexpected
+//   exception: the message says what); 128 + signal when a run was interrupted (130
+//   SIGINT, 143 SIGTERM).
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
+#include <cmath>
+#include <cstdlib>
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <map>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "pelton/checkpoint.hpp"
 #include "pelton/conformance.hpp"
 #include "pelton/log.hpp"
 #include "pelton/output.hpp"
+#include "pelton/parallel.hpp"
 #include "pelton/registry.hpp"
 #include "pelton/scene.hpp"
 #include "pelton/simulation.hpp"
+#include "pelton/user_input.hpp"
 #include "pelton/version.hpp"
 #include "explain.hpp"
 #include "study_command.hpp"
@@ -30,7 +41,27 @@ using namespace pelton;
 
 namespace {
 
-constexpr int kOk = 0, kInternal = 1, kBadInput = 2, kNumerical = 3;
+constexpr int kOk = 0, kSelftestFailed = 1, kBadInput = 2, kNumerical = 3, kSystem = 4;
+
+/// Every message that quotes user input is printed through escape_user.
+void print_error(const std::string& message) { std::cerr << escape_user(message) << "\n"; }
+
+/// libgomp reads OMP_WAIT_POLICY and GOMP_SPINCOUNT once, before main(). Its default spins
+/// at every barrier, which on a loaded machine makes 2 threads several times slower than
+/// one (docs/performance.md, "Threads on a loaded machine"). When more than one thread is
+/// asked for and neither variable is set, pelton runs itself again (same pid, arguments and
+/// environment) with the default below. PELTON_WAIT_POLICY_DEFAULT=0 turns this off.
+constexpr const char* kDefaultWaitVariable = "OMP_WAIT_POLICY";
+constexpr const char* kDefaultWaitValue = "passive";
+
+void choose_wait_policy(char** argv) {
+  if (max_threads() <= 1) return;
+  if (std::getenv("OMP_WAIT_POLICY") != nullptr || std::getenv("GOMP_SPINCOUNT") != nullptr) return;
+  if (const char* off = std::getenv("PELTON_WAIT_POLICY_DEFAULT"); off != nullptr && std::string(off) == "0") return;
+  if (::setenv(kDefaultWaitVariable, kDefaultWaitValue, 1) != 0) return;
+  ::execv("/proc/self/exe", argv);
+  ::unsetenv(kDefaultWaitVariable);  // no /proc: go on with libgomp's default
+}
 
 std::vector<Override> parse_overrides(const std::vector<std::string>& sets) {
   std::vector<Override> out;
@@ -44,6 +75,65 @@ std::vector<Override> parse_overrides(const std::vector<std::string>& sets) {
   }
   if (!diags.empty()) throw SceneError(diags);
   return out;
+}
+
+/// More threads than the hardware has free cost more than they give: a descheduled thread
+/// stalls every barrier (docs/performance.md, "Threads on a loaded machine"). When the
+/// 1-minute load average leaves fewer free hardware threads than OMP_NUM_THREADS asks for,
+/// the run uses the free ones (at least 1), with a warning. PELTON_FOLLOW_LOAD=0 keeps
+/// the number asked for. Called before the first parallel region; the results do not
+/// depend on the thread count.
+void follow_load() {
+  const int asked = max_threads();
+  if (asked <= 1) return;
+  if (const char* off = std::getenv("PELTON_FOLLOW_LOAD"); off != nullptr && std::string(off) == "0") return;
+  double load = 0;
+  if (::getloadavg(&load, 1) != 1) return;
+  const int hw = static_cast<int>(std::max(1U, std::thread::hardware_concurrency()));
+  const int free = std::max(1, static_cast<int>(std::lround(static_cast<double>(hw) - load)));
+  if (free >= asked) return;
+  omp_set_num_threads(free);
+  log().warn("load average {:.2f} on {} hardware threads: using {} thread{} of the {} asked for (more would wait for "
+             "each other; PELTON_FOLLOW_LOAD=0 keeps {})",
+             load, hw, free, free == 1 ? "" : "s", asked, asked);
+}
+
+/// The scene a summary.json recorded, with `extra` overrides after its own; without extra
+/// overrides the validated scene must be the recorded one, or the run would not repeat.
+Scene load_recorded(const fs::path& summary, const std::vector<std::string>& extra, Registry& reg) {
+  const RecordedRun rec = read_recorded_run(summary);
+  std::vector<std::string> sets = rec.overrides;
+  sets.insert(sets.end(), extra.begin(), extra.end());
+  Scene scene = Scene::parse(rec.scene_text, rec.scene_file, parse_overrides(sets), reg);
+  if (extra.empty()) {
+    const std::map<std::string, std::string> then(rec.scene.begin(), rec.scene.end());
+    std::map<std::string, std::string> now;
+    for (auto& [k, v] : scene_values(scene)) now.emplace(k, v);
+    std::vector<std::string> diff;
+    for (const auto& [k, v] : then)
+      if (!now.contains(k)) diff.push_back(fmt::format("{} = {} then, not a key now", k, v));
+      else if (now[k] != v) diff.push_back(fmt::format("{} = {} then, {} now", k, v, now[k]));
+    for (const auto& [k, v] : now)
+      if (!then.contains(k)) diff.push_back(fmt::format("{} = {} now, not a key then", k, v));
+    if (!diff.empty()) {
+      std::string msg = escape_user(fmt::format("{}: error: this Pelton reads the recorded scene differently "
+                                                "(defaults or schemas changed since Pelton {}); the run would not be "
+                                                "the same:",
+                                                summary.string(), rec.pelton_version));
+      for (const auto& d : diff) msg += "\n  " + escape_user(d);
+      throw PathError(msg);
+    }
+  }
+  const std::map<std::string, std::string> p_then(rec.plugins.begin(), rec.plugins.end());
+  for (const auto& [p, v] : reg.loaded_plugin_versions())
+    if (auto it = p_then.find(p); it != p_then.end() && it->second != v)
+      log().warn("{}", escape_user(fmt::format("{} was made with plugin {} {}; {} is loaded now", summary.string(), p,
+                                               it->second, v)));
+  if (rec.pelton_version != PELTON_VERSION_STRING)
+    log().warn("{}", escape_user(fmt::format("{} was made by Pelton {}; this is Pelton {}", summary.string(),
+                                             rec.pelton_version, PELTON_VERSION_STRING)));
+  log().info("{}", escape_user(fmt::format("running {} again as recorded in {}", rec.scene_file, summary.string())));
+  return scene;
 }
 
 void print_diagnostics(const SceneError& e) {
@@ -85,7 +175,8 @@ void install_signal_handlers() {
 int cmd_run(const std::string& scene_file, const std::vector<std::string>& sets, std::string output,
             bool progress, const std::string& restart, bool explain) {
   Registry reg(Registry::default_search_path());
-  const Scene scene = Scene::load(scene_file, parse_overrides(sets), reg);
+  const bool from_summary = is_summary_file(scene_file);
+  const Scene scene = from_summary ? load_recorded(scene_file, sets, reg) : Scene::load(scene_file, parse_overrides(sets), reg);
   if (explain) {
     const Simulation sim(scene, reg);
     explain_run(scene, reg, sim, std::cout);
@@ -94,18 +185,29 @@ int cmd_run(const std::string& scene_file, const std::vector<std::string>& sets,
   RunOptions opt;
   RunControl ctl;
   if (!restart.empty()) {
+    // A path that is neither a folder nor a regular file is named for what it is (a
+    // device, a FIFO) before anything opens it.
+    if (const std::string kind = file_kind(restart);
+        kind != "missing" && kind != "a directory" && kind != "a regular file" && kind != "a symbolic link")
+      throw CheckpointError(
+          escape_user(fmt::format("{}: error: --restart: it is {}, not a checkpoint file or a folder of them", restart, kind)));
     ctl.restart_file = find_checkpoint(restart);
+    if (const std::string kind = file_kind(fs::canonical(ctl.restart_file)); kind != "a regular file")
+      throw CheckpointError(escape_user(fmt::format("{}: error: --restart: it is {}, not a checkpoint file",
+                                                    ctl.restart_file.string(), kind)));
     ctl.restart = std::make_shared<const Checkpoint>(read_checkpoint(ctl.restart_file));
     // By default the run goes on in the folder it was checkpointed in.
     if (output.empty()) output = ctl.restart_file.parent_path().empty() ? "." : ctl.restart_file.parent_path().string();
   }
-  if (output.empty()) output = fs::path(scene_file).stem().string();
+  if (output.empty()) output = fs::path(from_summary ? scene.file() : scene_file).stem().string() + (from_summary ? "_rerun" : "");
+  // Before anything is built or run: a folder that cannot take the results is refused.
+  check_output_folder(output, "--output", run_output_names());
   Simulation sim(scene, reg);
   if (ctl.restart) {
     const auto problems = restart_mismatches(*ctl.restart, scene, reg.loaded_plugin_versions());
     if (!problems.empty()) {
-      std::cerr << fmt::format("{}: error: cannot restart {} from this checkpoint:\n", ctl.restart_file.string(), scene_file);
-      for (const auto& p : problems) std::cerr << "  " << p << "\n";
+      print_error(fmt::format("{}: error: cannot restart {} from this checkpoint:", ctl.restart_file.string(), scene_file));
+      for (const auto& p : problems) print_error("  " + p);
       std::cerr << fmt::format("{} difference{} between the checkpoint and this run; nothing was run (only run.end_time, "
                                "run.max_steps, run.output_every and run.checkpoint_* may change at a restart)\n",
                                problems.size(), problems.size() == 1 ? "" : "s");
@@ -123,7 +225,7 @@ int cmd_run(const std::string& scene_file, const std::vector<std::string>& sets,
   if (r.err_rho) summary += fmt::format("; L1(rho) = {:.4g}, L1(u) = {:.4g}", r.err_rho->L1, r.err_u->L1);
   summary += fmt::format("; mass drift {:.3g}", r.mass_drift);
   log().info("{}", summary);
-  log().info("results in {}/ (summary.json, final.csv)", output);
+  log().info("results in {}/ (summary.json{})", escape_user(output), r.final_csv_written ? ", final.csv" : "");
   if (r.signal) return r.exit_code;
   return r.exit_code == 0 ? kOk : kNumerical;
 }
@@ -133,10 +235,11 @@ int cmd_reference(const std::string& scene_file, const std::vector<std::string>&
   Registry reg(Registry::default_search_path());
   const Scene scene = Scene::load(scene_file, parse_overrides(sets), reg);
   if (!scene.reference()) {
-    std::cerr << "pelton: error: " << scene_file << " has no exact reference solution (" << scene.reference_name()
-              << ")\n";
+    print_error(fmt::format("pelton: error: {} has no exact reference solution ({})", scene_file, scene.reference_name()));
     return kBadInput;
   }
+  if (output.empty()) output = fs::path(scene_file).stem().string() + "_reference.csv";
+  check_output_file(output, "--output");
   const Context& ctx = scene.context();
   const Real t = scene.run().real("end_time");
   const Real a = ctx.bounds.lower[0], b = ctx.bounds.upper[0];
@@ -148,8 +251,11 @@ int cmd_reference(const std::string& scene_file, const std::vector<std::string>&
     scene.reference()(x.data(), t, rho, v.data());
     csv += fmt::format("{:.17g},{:.17g},{:.17g},{:.17g}\n", x[0], rho, v[0], ctx.eos.pressure(rho));
   }
-  if (output.empty()) output = fs::path(scene_file).stem().string() + "_reference.csv";
-  write_file_atomic(output, csv);
+  try {
+    write_file_atomic(output, csv);
+  } catch (const std::exception& e) {
+    throw OutputError(fmt::format("could not write {}: {}", output, e.what()));
+  }
   std::cout << fmt::format("{}: {} at t = {:.6g} s, {} points -> {}\n", scene_file, scene.reference_name(), t,
                            points, output);
   return kOk;
@@ -184,13 +290,13 @@ int cmd_plugins(const std::string& name) {
   for (Category c : all_categories)
     if ((!cat || *cat == c) && reg.provides(c, comp)) matches.push_back(c);
   if (matches.empty()) {
-    std::cerr << "pelton: error: no component named '" << name << "'; `pelton plugins` lists them\n";
+    print_error(fmt::format("pelton: error: no component named '{}'; `pelton plugins` lists them", name));
     return kBadInput;
   }
   if (matches.size() > 1) {
-    std::cerr << "pelton: error: '" << name << "' is ambiguous; write CATEGORY/NAME:";
-    for (Category c : matches) std::cerr << " " << to_string(c) << "/" << comp;
-    std::cerr << "\n";
+    std::string msg = fmt::format("pelton: error: '{}' is ambiguous; write CATEGORY/NAME:", name);
+    for (Category c : matches) msg += fmt::format(" {}/{}", to_string(c), comp);
+    print_error(msg);
     return kBadInput;
   }
   const ComponentInfo& info = reg.info(matches[0], comp);
@@ -255,12 +361,13 @@ int cmd_selftest(const std::vector<std::string>& only) {
   }
   std::cout << fmt::format("selftest: {} components\n", components);
   std::cout << fmt::format("{} passed, {} failed\n", passed, failed);
-  return failed == 0 ? kOk : kInternal;
+  return failed == 0 ? kOk : kSelftestFailed;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
+  choose_wait_policy(argv);
   CLI::App app{"Pelton: coupled SPH-ALE / finite-volume flow simulation"};
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string("pelton ") + PELTON_VERSION_STRING);
@@ -271,7 +378,10 @@ int main(int argc, char** argv) {
   std::vector<std::string> sets;
   bool no_progress = false;
   auto* run = app.add_subcommand("run", "Run a scene; results go to --output (default: a folder named after the scene)");
-  run->add_option("scene", scene_file, "scene file (TOML)")->required();
+  run->add_option("scene", scene_file,
+                  "scene file (TOML), or a summary.json to run again exactly as it records (default output: "
+                  "SCENE_rerun)")
+      ->required();
   run->add_option("--set", sets, "override a scene key: dotted.key=VALUE (VALUE parsed as TOML)");
   run->add_option("-o,--output", output, "output folder");
   run->add_flag("--no-progress", no_progress, "no progress line");
@@ -306,13 +416,17 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    const int code = app.exit(e);
-    return code == 0 ? kOk : kBadInput;
-  }
-  if (!set_log_level(log_level)) {
-    std::cerr << "pelton: error: unknown --log-level '" << log_level << "' (valid: trace, debug, info, warn, error, off)\n";
+    if (e.get_exit_code() == 0) return app.exit(e) == 0 ? kOk : kBadInput;  // --help, --version
+    print_error(fmt::format("pelton: error: {}", e.what()));
+    std::cerr << "Run with --help for more information.\n";
     return kBadInput;
   }
+  if (!set_log_level(log_level)) {
+    print_error(fmt::format("pelton: error: unknown --log-level '{}' (valid: trace, debug, info, warn, error, off)", log_level));
+    return kBadInput;
+  }
+  if (!thread_setup_warning().empty()) log().warn("{}", thread_setup_warning());
+  follow_load();
   try {
     if (study_action) return study_action();
     if (*run) return cmd_run(scene_file, sets, output, !no_progress, restart, explain);
@@ -324,14 +438,29 @@ int main(int argc, char** argv) {
     print_diagnostics(e);
     return kBadInput;
   } catch (const PluginError& e) {
-    std::cerr << e.what() << "\n";
+    print_error(e.what());
     return kBadInput;
   } catch (const CheckpointError& e) {
-    std::cerr << e.what() << "\n";
+    print_error(e.what());
     return kBadInput;
+  } catch (const PathError& e) {
+    std::cerr << e.what() << "\n";  // escaped where it was made
+    return kBadInput;
+  } catch (const OutputError& e) {
+    print_error(fmt::format("pelton: error: {}; the files written before it are kept", e.what()));
+    return kSystem;
+  } catch (const std::bad_alloc&) {
+    print_error("pelton: error: out of memory (try fewer points, or `pelton run --explain` for what a scene allocates)");
+    return kSystem;
+  } catch (const std::filesystem::filesystem_error& e) {
+    print_error(fmt::format("pelton: error: {}", e.what()));
+    return kSystem;
   } catch (const std::exception& e) {
-    std::cerr << "pelton: internal error: " << e.what() << "\n";
-    return kInternal;
+    print_error(fmt::format("pelton: error: {} (unexpected: please report it with the command line)", e.what()));
+    return kSystem;
+  } catch (...) {
+    print_error("pelton: error: unexpected failure of an unknown kind (please report it with the command line)");
+    return kSystem;
   }
-  return kInternal;
+  return kSystem;
 }

@@ -1,10 +1,12 @@
 // `pelton study STUDY.toml [--output DIR] [--repeat N] [--no-plot]` (docs/studies.md).
 #include "study_command.hpp"
 
+#include <filesystem>
 #include <memory>
 #include <string>
 
 #include "pelton/study.hpp"
+#include "pelton/user_input.hpp"
 
 void add_study_command(CLI::App& app, std::function<int()>& action) {
   struct Args {
@@ -22,6 +24,15 @@ void add_study_command(CLI::App& app, std::function<int()>& action) {
   cmd->add_flag("--no-plot", args->no_plot, "do not draw work_precision.png");
   cmd->callback([args, &action] {
     action = [args] {
+      // The study file must be a regular file (a FIFO would block) and the output folder
+      // able to take the results, before any run starts (user_input.hpp).
+      (void)pelton::read_input_file(args->file, "study file", std::size_t{16} << 20);
+      const std::filesystem::path out =
+          args->output.empty() ? std::filesystem::path(args->file).stem() : std::filesystem::path(args->output);
+      pelton::check_output_folder(out, "--output", {"study.csv", "work_precision.png", "report.md"});
+      if (const std::string kind = pelton::file_kind(out / "runs"); kind != "missing" && kind != "a directory")
+        throw pelton::PathError(pelton::escape_user(
+            "error: --output " + out.string() + ": runs in it is " + kind + "; the study writes its runs there"));
       pelton::StudyOptions opt;
       opt.output_dir = args->output;
       if (args->repeat > 0) opt.repeat = args->repeat;

@@ -8,6 +8,7 @@
 
 #include "params_impl.hpp"
 #include "params_validator.hpp"
+#include "pelton/user_input.hpp"
 
 namespace pelton {
 
@@ -44,6 +45,8 @@ const char* to_string(ParamType t) {
 }
 
 // ---- diagnostics --------------------------------------------------------------------------
+
+std::string Diagnostic::str() const { return escape_user(pos.str()) + ": error: " + escape_user(message); }
 
 std::string SourcePos::str() const {
   if (line <= 0) return file;

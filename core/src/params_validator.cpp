@@ -35,12 +35,70 @@ std::size_t edit_distance(std::string_view a, std::string_view b) {
   return prev[m];
 }
 
-std::optional<std::string> closest(std::string_view word, const std::vector<std::string>& candidates) {
+namespace {
+
+struct Folded {
+  std::string text;                 ///< ASCII look-alikes replaced, lower case
+  std::vector<std::string> found;   ///< "U+2010 HYPHEN for '-'", one per kind found
+};
+
+const char* lookalike_name(char32_t c) {
+  switch (c) {
+    case 0x2010: return "HYPHEN";
+    case 0x2011: return "NON-BREAKING HYPHEN";
+    case 0x2012: return "FIGURE DASH";
+    case 0x2013: return "EN DASH";
+    case 0x2014: return "EM DASH";
+    case 0x2015: return "HORIZONTAL BAR";
+    case 0x2212: return "MINUS SIGN";
+    case 0xFE63: return "SMALL HYPHEN-MINUS";
+    case 0x2018: return "LEFT SINGLE QUOTATION MARK";
+    case 0x2019: return "RIGHT SINGLE QUOTATION MARK";
+    case 0x00A0: return "NO-BREAK SPACE";
+    case 0x3000: return "IDEOGRAPHIC SPACE";
+    default: return c >= 0xFF01 && c <= 0xFF5E ? "FULLWIDTH FORM" : nullptr;
+  }
+}
+
+/// Hyphens and dashes (U+2010-U+2015, U+2212, U+FE63), fullwidth forms (U+FF01-U+FF5E),
+/// curly single quotes and odd spaces as the ASCII character they look like, then lower
+/// case: 'SPH\u2010ALE' and 'sph-ale' fold to the same text.
+Folded fold(std::string_view s) {
+  Folded f;
+  for (std::size_t i = 0; i < s.size();) {
+    const auto c0 = static_cast<unsigned char>(s[i]);
+    std::size_t n = c0 < 0x80 ? 1 : (c0 >> 5) == 0x6 ? 2 : (c0 >> 4) == 0xE ? 3 : (c0 >> 3) == 0x1E ? 4 : 1;
+    if (i + n > s.size()) n = 1;
+    char32_t cp = n == 1 ? c0 : c0 & (0x7F >> n);
+    for (std::size_t k = 1; k < n; ++k) cp = (cp << 6) | (static_cast<unsigned char>(s[i + k]) & 0x3F);
+    char ascii = 0;
+    if (n == 1) ascii = static_cast<char>(c0);
+    else if ((cp >= 0x2010 && cp <= 0x2015) || cp == 0x2212 || cp == 0xFE63) ascii = '-';
+    else if (cp >= 0xFF01 && cp <= 0xFF5E) ascii = static_cast<char>(cp - 0xFEE0);
+    else if (cp == 0x2018 || cp == 0x2019) ascii = '\'';
+    else if (cp == 0x00A0 || cp == 0x3000) ascii = ' ';
+    if (n > 1 && ascii != 0) {
+      const std::string what = fmt::format("U+{:04X} {} for '{}'", static_cast<unsigned>(cp), lookalike_name(cp), ascii);
+      if (std::find(f.found.begin(), f.found.end(), what) == f.found.end()) f.found.push_back(what);
+    }
+    if (ascii != 0) f.text += static_cast<char>(std::tolower(static_cast<unsigned char>(ascii)));
+    else f.text.append(s.substr(i, n));
+    i += n;
+  }
+  return f;
+}
+
+}  // namespace
+
+std::optional<std::string> closest(std::string_view word_in, const std::vector<std::string>& candidates) {
+  // Look-alikes and case folded first, so that a pasted 'sph\u2010ale' still finds 'sph-ale'.
+  const std::string folded = fold(word_in).text;
+  const std::string_view word = folded;
   std::optional<std::string> best;
   std::size_t best_d = SIZE_MAX;
   for (const auto& c : candidates) {
-    if (c == word) continue;
-    const std::size_t d = edit_distance(word, c);
+    if (c == word_in) continue;
+    const std::size_t d = edit_distance(word, fold(c).text);
     // About one typo per three characters; a single typo is always worth suggesting.
     const std::size_t limit = std::max<std::size_t>(1, std::min(word.size(), c.size()) / 3);
     if (d <= limit && d < best_d) {
@@ -66,6 +124,8 @@ std::string join(const std::vector<std::string>& items, std::string_view sep) {
 
 std::string suggest(std::string_view word, const std::vector<std::string>& valid) {
   std::string out;
+  if (const Folded f = fold(word); !f.found.empty())
+    out += fmt::format("; the name contains a non-ASCII look-alike ({})", join(f.found));
   if (auto c = closest(word, valid)) out += fmt::format("; did you mean '{}'?", *c);
   else out += ";";
   out += valid.empty() ? " valid: (none)" : " valid: " + join(valid);

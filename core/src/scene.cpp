@@ -17,6 +17,7 @@
 #include "pelton/exact.hpp"
 #include "pelton/log.hpp"
 #include "pelton/resources.hpp"
+#include "pelton/user_input.hpp"
 #include "scene_schema.hpp"
 
 namespace pelton {
@@ -394,7 +395,37 @@ class SceneBuilder {
       dim_ok_ = i && i->get() >= 1 && i->get() <= 3;
       if (dim_ok_) dim_ = static_cast<int>(i->get());
     }
-    return core_table("run", detail::run_schema());
+    auto impl = core_table("run", detail::run_schema());
+    run_ = Params(impl);
+    check_intervals(run_);
+    return impl;
+  }
+
+  /// Simulated-time intervals that ask for more files than a run should write (docs/scenes.md,
+  /// "Cost checks"): end_time / output_every profile_NNNN.csv files stay in the output folder,
+  /// and end_time / checkpoint_every checkpoints of the whole state are written (a tiny
+  /// interval also hung the run loop: 1e-300 never advanced the next output time).
+  void check_intervals(const Params& p) {
+    if (!valid(p, "end_time")) return;
+    const Real end = p.real("end_time");
+    const auto check = [&](std::string_view key, std::string_view what) {
+      if (!valid(p, key)) return;
+      const Real every = p.real(key);
+      if (!(every > 0)) return;
+      const Real files = end / every;
+      if (files <= kMaxFiles * (1.0 + 1e-9)) return;  // 1e-4 / 1e-9 may round above 1e5
+      v_.error(p.pos(key), fmt::format("run.{} = {} asks for {:.3g} {} (end_time / {} = {} / {}); at most {:g} are "
+                                       "allowed; use {} >= {:.3g} (or 0 for none)",
+                                       key, format_real(every), files, what, key, format_real(end),
+                                       format_real(every), kMaxFiles, key, end / kMaxFiles));
+    };
+    check("output_every", "profile snapshots (profile_NNNN.csv files)");
+    check("checkpoint_every", "checkpoints of the whole state");
+    if (valid(p, "checkpoint_keep") && static_cast<Real>(p.integer("checkpoint_keep")) > kMaxFiles)
+      v_.error(p.pos("checkpoint_keep"),
+               fmt::format("run.checkpoint_keep = {} is more checkpoints than a run may write ({:g}); each kept "
+                           "checkpoint holds the whole state on disk; use checkpoint_keep <= {:g}",
+                           p.integer("checkpoint_keep"), kMaxFiles, kMaxFiles));
   }
 
   std::shared_ptr<Params::Impl> stage_fluid() {
@@ -422,6 +453,7 @@ class SceneBuilder {
     }
     const auto g = p.reals("gravity");
     for (std::size_t d = 0; d < g.size() && d < 3; ++d) gravity_[d] = g[d];
+    fluid_ = p;
     return impl;
   }
 
@@ -440,6 +472,13 @@ class SceneBuilder {
       } else if (geometry_ok_ && !std::isfinite(hi[d] - lo[d])) {
         v_.error(p.pos("upper"), fmt::format("geometry: the length upper[{0}] - lower[{0}] = {1} - ({2}) overflows",
                                              d, format_real(hi[d]), format_real(lo[d])));
+        geometry_ok_ = false;
+      } else if (geometry_ok_ && hi[d] - lo[d] < kMinLength) {
+        // Below a nanometre a few water molecules span the box: no continuum to model, and
+        // the spacings follow it towards the denormals (upper = [1e-300] was accepted).
+        v_.error(p.pos("upper"), fmt::format("geometry: the length upper[{0}] - lower[{0}] = {1} m is below {2:g} m, "
+                                             "where no continuum is left to model",
+                                             d, format_real(hi[d] - lo[d]), kMinLength));
         geometry_ok_ = false;
       }
     }
@@ -494,6 +533,7 @@ class SceneBuilder {
                                       pf, other, p.sub(other).type(), axes[d]));
     }
     x_periodic_ = known[0] && boundaries_[0].type == BoundaryType::periodic && boundaries_[1].type == BoundaryType::periodic;
+    run_boundary_ = p;
     return impl;
   }
 
@@ -523,8 +563,92 @@ class SceneBuilder {
                              format_real(p.real("wavelength")), format_real(hi - lo)));
     }
     if (eos_ok_) check_states(p);
+    if (eos_ok_) check_mach(p);
+    if (eos_ok_ && geometry_ok_) check_gravity();
     if (impl->ok) initial_ = p;
     return impl;
+  }
+
+  /// The largest |u| of the initial state and the inlets, and the largest sound speed of
+  /// the initial densities (nullopt while the initial table is unusable): the signal speeds
+  /// of the time-step estimate. They are lower bounds of what the run will see.
+  struct Speeds {
+    Real c = 0, u = 0;
+  };
+  [[nodiscard]] Speeds initial_speeds(const Params& p) const {
+    Speeds s;
+    const auto add = [&](const Params& t, Real extra_u) {
+      if (!valid(t, "rho") || !t.has("rho")) return;
+      s.c = std::max(s.c, eos_.sound_speed(t.real("rho")));
+      if (valid(t, "u") && t.has("u")) s.u = std::max(s.u, std::abs(t.real("u")) + extra_u);
+    };
+    if (p.type() == "riemann") {
+      for (const char* side : {"left", "right"})
+        if (p.impl().subs.contains(side)) add(p.sub(side), 0.0);
+    } else if (p.type() == "uniform") {
+      add(p, 0.0);
+    } else if (p.type() == "acoustic-wave") {
+      add(p, valid(p, "amplitude") ? std::abs(p.real("amplitude")) : 0.0);
+    }
+    for (const BoundarySpec& b : boundaries_)
+      if (b.type == BoundaryType::inlet) s.u = std::max(s.u, std::abs(b.u) + std::abs(b.U0));
+    if (s.c == 0) s.c = eos_.c0;
+    return s;
+  }
+
+  /// A supersonic uniform state, acoustic wave or inlet: the Tait fluid models a weakly compressible liquid
+  /// (density changes of a few per cent), so |u| > c means that c0 is not the liquid's
+  /// sound speed (the issue's "c0 so small", e.g. c0 = 1 m/s under a 100 m/s flow).
+  void check_mach(const Params& p) {
+    const auto check = [&](const Params& t, std::string_view key, Real rho, Real u, std::string_view what) {
+      const Real c = eos_.sound_speed(rho);
+      const Real mach = std::abs(u) / c;
+      if (!(mach > kMaxMach)) return;
+      v_.error(t.pos(key), fmt::format("{} = {} m/s is supersonic: Mach {:.3g} (|u| / c = {} / {:.6g} m/s, c at rho = "
+                                       "{}); the Tait fluid models a weakly compressible liquid, at most Mach {:g}; "
+                                       "raise fluid.c0 (now {}) or lower the velocity",
+                                       what, format_real(u), mach, format_real(std::abs(u)), c, format_real(rho),
+                                       kMaxMach, format_real(eos_.c0)));
+    };
+    const auto state = [&](const Params& t, Real extra) {
+      if (!valid(t, "rho") || !valid(t, "u") || !t.has("rho") || !t.has("u")) return;
+      check(t, "u", t.real("rho"), std::abs(t.real("u")) + extra, t.path() + ".u" + (extra > 0 ? " + amplitude" : ""));
+    };
+    // Riemann data are left to the exact solver: strong and cavitating waves are legitimate
+    // scenes whose run must fail (exit 3, "vacuum in Riemann problem"); a state supersonic
+    // everywhere (uniform, acoustic wave, inlet) is what a wrong c0 gives.
+    if (p.type() == "uniform") {
+      state(p, 0.0);
+    } else if (p.type() == "acoustic-wave" && valid(p, "amplitude")) {
+      state(p, std::abs(p.real("amplitude")));
+    }
+    const Params b = run_boundary_;
+    for (std::size_t f = 0; f < boundaries_.size(); ++f) {
+      const BoundarySpec& spec = boundaries_[f];
+      if (spec.type != BoundaryType::inlet || !b.impl().subs.contains(detail::face_names[f])) continue;
+      const Params face = b.sub(detail::face_names[f]);
+      const Real u = std::abs(spec.u) + std::abs(spec.U0);
+      check(face, spec.U0 != 0.0 ? "U0" : "u", eos_.rho0, u, face.path() + " |u| + |U0|");
+    }
+  }
+
+  /// Gravity whose hydrostatic pressure over the box, rho0 |g| L, exceeds the Tait
+  /// stiffness B: the liquid at the bottom would be compressed by more than 2^(1/gamma)
+  /// (10 % for water), beyond the weakly compressible model (g = 9.81 over 1 m of water
+  /// is 3e-5 B).
+  void check_gravity() {
+    for (int d = 0; d < dim_; ++d) {
+      const auto k = static_cast<std::size_t>(d);
+      const Real length = bounds_.upper[k] - bounds_.lower[k];
+      const Real head = eos_.rho0 * std::abs(gravity_[k]) * length;
+      if (!(head > eos_.B())) continue;
+      v_.error(fluid_.pos("gravity"),
+               fmt::format("fluid.gravity[{}] = {} m/s^2 gives a hydrostatic pressure rho0 |g| L = {:.3g} Pa over the "
+                           "box (L = {}), more than the Tait stiffness B = {:.6g} Pa: the liquid would be compressed "
+                           "beyond the weakly compressible model; use |g| <= B / (rho0 L) = {:.3g} m/s^2",
+                           d, format_real(gravity_[k]), head, format_real(length), eos_.B(),
+                           eos_.B() / (eos_.rho0 * length)));
+    }
   }
 
   /// Initial densities whose pressure or sound speed the fluid cannot represent (rho0 =
@@ -677,6 +801,7 @@ class SceneBuilder {
       // A count that cannot fit is refused before the solver's own check, which may
       // compute with it (lattice sizes, grading ratios).
       const bool fits = fits_in_memory(*node, path);
+      all_fit_ = all_fit_ && fits;
       v_.set_context(core_ok_ && fits ? &ctx : nullptr);
       auto impl = v_.component(node, Category::solver, "", path, pos, "solver");
       v_.set_context(nullptr);
@@ -687,7 +812,168 @@ class SceneBuilder {
     }
     domain_count_ = domains.size();
     if (core_ok_ && geometry_ok_) check_regions(*out);
+    // A domain refused for its memory is not costed again.
+    if (core_ok_ && geometry_ok_ && all_fit_) check_cost(*out);
     return out;
+  }
+
+  /// What the time-step estimate knows of one domain of the in-tree solvers.
+  struct DomainCost {
+    Params p;
+    bool particles = false;
+    Real points = 0;     ///< particles or cells in total
+    Real spacing = 0;    ///< sph-ale: dx along x; fv: the largest cell
+    Real smallest = 0;   ///< sph-ale: h; fv: the smallest cell (the CFL length)
+    Real speed = 0;      ///< signal speed of the CFL condition
+    Real dt = 0;         ///< cfl * smallest / speed
+    std::string length;  ///< what `smallest` is, for the message
+  };
+
+  /// sph-ale and fv domains as their stable_dt() sees them at t = 0 (SphAle<D>::stable_dt:
+  /// cfl h / max(c + |v - v0|); FvDomain::stable_dt: cfl dx_min / max(|u| + c)). Other
+  /// solvers are not estimated.
+  std::vector<DomainCost> domain_costs(const Params::Impl& domains) const {
+    std::vector<DomainCost> out;
+    const Speeds sp = initial_speeds(initial_);
+    const Real cfl = run_.real("cfl");
+    const Real lx = bounds_.upper[0] - bounds_.lower[0];
+    for (const auto& name : domains.keys) {
+      const Params p(domains.subs.at(name));
+      if (!p.impl().ok) continue;
+      DomainCost c;
+      c.p = p;
+      if (p.type() == "sph-ale" && p.has("particles")) {
+        const auto n = static_cast<Real>(p.integer("particles"));
+        const Params k = p.sub("kernel");
+        const Real h_over_dx = k.has("h_over_dx") ? k.real("h_over_dx") : 2.0;
+        c.particles = true;
+        c.spacing = lx / n;
+        c.smallest = h_over_dx * c.spacing;
+        c.points = n;
+        for (int d = 1; d < dim_; ++d) {
+          const auto a = static_cast<std::size_t>(d);
+          c.points *= std::max<Real>(1.0, std::round((bounds_.upper[a] - bounds_.lower[a]) / c.spacing));
+        }
+        // Lagrangian particles move with the flow: only c counts (|v - v0| = 0).
+        c.speed = sp.c + (p.string("transport") == "lagrangian" ? 0.0 : sp.u);
+        c.length = fmt::format("h = {:.3g} m", c.smallest);
+      } else if (p.type() == "fv" && p.has("cells")) {
+        const std::int64_t n = p.integer("cells");
+        Real lo = bounds_.lower[0], hi = bounds_.upper[0];
+        if (p.has("region") && p.reals("region").size() == 2) {
+          lo = p.reals("region")[0];
+          hi = p.reals("region")[1];
+        }
+        const auto [smallest, largest] = fv_cell_sizes(n, hi - lo, p.has("stretching") ? p.real("stretching") : 1.0);
+        c.points = static_cast<Real>(n);
+        c.spacing = largest;
+        c.smallest = smallest;
+        c.speed = sp.c + sp.u;
+        c.length = fmt::format("smallest cell {:.3g} m", c.smallest);
+      } else {
+        continue;
+      }
+      c.dt = cfl * c.smallest / c.speed;
+      out.push_back(std::move(c));
+    }
+    return out;
+  }
+
+  /// Smallest and largest cell of fv's graded mesh over a region of length `length`
+  /// (graded_faces in plugins/solvers/fv: size r^k at k cells from the middle, k <= kmax =
+  /// (cells - 1) / 2, every k > 0 twice and k = 0 once (odd) or twice (even)), summed
+  /// relative to the largest cell so that nothing overflows.
+  static std::pair<Real, Real> fv_cell_sizes(std::int64_t cells, Real length, Real stretching) {
+    if (cells < 1 || !(stretching > 0)) return {length, length};
+    const std::int64_t kmax = (cells - 1) / 2;
+    const Real q = stretching > 1 ? 1.0 / stretching : stretching;  // <= 1
+    const Real k = static_cast<Real>(kmax);
+    const Real geometric = q == 1.0 ? k + 1.0 : (1.0 - std::pow(q, k + 1.0)) / (1.0 - q);  // sum of q^j, j <= kmax
+    const Real centre = stretching > 1 ? std::pow(q, k) : 1.0;  // the middle cell, relative to the largest
+    const Real total = 2.0 * geometric - (cells % 2 == 1 ? centre : 0.0);
+    const Real largest = length / total;
+    return {largest * std::pow(q, k), largest};
+  }
+
+  /// Cost and meaning checks that need every domain (docs/scenes.md, "Cost checks"): the
+  /// FV cells of a coupled scene against the particle spacing, and the number of time
+  /// steps the run needs.
+  void check_cost(const Params::Impl& domains) {
+    if (!valid(run_, "end_time") || !valid(run_, "cfl") || initial_.type().empty()) return;
+    const std::vector<DomainCost> costs = domain_costs(domains);
+    if (costs.empty()) return;
+
+    // Coupled FV cells coarser than kMaxCellOverSpacing particle spacings (measured on
+    // shock_tube_coupled.toml, docs/scenes.md "Coupling"): the result gets worse than the
+    // particles alone, up to u = 175 m/s against the exact 80 at cells = 2.
+    const auto particle = std::find_if(costs.begin(), costs.end(), [](const DomainCost& c) { return c.particles; });
+    if (particle != costs.end() && costs.size() > 1) {
+      for (const DomainCost& c : costs) {
+        if (c.particles || !(c.spacing > kMaxCellOverSpacing * particle->spacing * (1.0 + 1e-9))) continue;
+        const bool stretched = c.p.has("stretching") && c.p.real("stretching") != 1.0;
+        const Real length = c.points * c.spacing;  // uniform: the region; an upper bound when stretched
+        const auto needed = static_cast<std::int64_t>(
+            std::ceil(std::min<Real>(9e18, length / (kMaxCellOverSpacing * particle->spacing) * (1.0 - 1e-12))));
+        v_.error(c.p.pos(stretched ? "stretching" : "cells"),
+                 fmt::format("{}: {} of {:.3g} m {} coarser than the particle spacing {:.3g} m of {}; the "
+                             "coupling needs dx_FV <= {:g} dx_SPH = {:.3g} m (coarser cells give larger errors than "
+                             "the particles alone); {}",
+                             c.p.path(), stretched ? "the largest cell" : "cells", c.spacing,
+                             stretched ? "is" : "are", particle->spacing,
+                             particle->p.path(), kMaxCellOverSpacing, kMaxCellOverSpacing * particle->spacing,
+                             stretched ? std::string("use more cells or a stretching closer to 1")
+                                       : fmt::format("use cells >= {}", needed)));
+      }
+    }
+
+    // Time steps: the run loop's steps take the particle domains' dt when sub-cycling (the
+    // FV domains then take their own sub-steps), else the smallest dt of all.
+    const Real end = run_.real("end_time");
+    const bool subcycle =
+        costs.size() > 1 && !(doc_.contains("coupling") && coupling_time_stepping() == "global");
+    const bool any_particles = particle != costs.end();
+    const DomainCost* limiting = nullptr;
+    for (const DomainCost& c : costs)
+      if ((!subcycle || !any_particles || c.particles) && (!limiting || c.dt < limiting->dt)) limiting = &c;
+    const Real steps = std::ceil(end / limiting->dt);
+    const auto max_steps = static_cast<Real>(run_.integer("max_steps"));
+    Real point_steps = 0;
+    for (const DomainCost& c : costs) {
+      const Real own = std::max(steps, std::ceil(end / c.dt));
+      // FV sub-cycles beyond run.max_steps per step: the run loop stops at once, before the
+      // first step (CouplingManager::limit_fv_steps), so they are not counted here.
+      if (subcycle && !c.particles && own / steps > max_steps) continue;
+      point_steps += c.points * (subcycle ? own : steps);
+    }
+    const bool max_steps_given = doc_.contains("run") && doc_.get("run")->is_table() &&
+                                 doc_.get("run")->as_table()->contains("max_steps");
+    const std::string estimate = fmt::format(
+        "about {:.3g} time steps (end_time / dt = {} / {:.3g} s; dt = cfl {} x {} / signal speed {:.4g} m/s in {}) and "
+        "{:.3g} point-steps",
+        steps, format_real(end), limiting->dt, format_real(run_.real("cfl")), limiting->length, limiting->speed,
+        limiting->p.path(), point_steps);
+    const std::string how = "lower run.end_time, raise run.cfl, or use fewer and larger particles or cells";
+    if (steps > kMaxSteps || point_steps > kMaxPointSteps) {
+      v_.error(run_.pos("end_time"),
+               fmt::format("run.end_time = {} needs {}; at most {:g} steps and {:g} point-steps are allowed (days of one "
+                           "core); {}",
+                           format_real(end), estimate, kMaxSteps, kMaxPointSteps, how));
+    } else if (steps > max_steps && !max_steps_given) {
+      v_.error(run_.pos("end_time"),
+               fmt::format("run.end_time = {} needs {}: the run would stop at run.max_steps = {:.0f} before end_time; "
+                           "{}, or raise run.max_steps",
+                           format_real(end), estimate, max_steps, how));
+    } else if (steps > max_steps) {
+      // A max_steps below the estimate is a deliberate safety stop (exit 3), as studies use it.
+      log().warn("{}: run.end_time = {} needs {}; the run will stop at run.max_steps = {:.0f} before end_time",
+                 file_, format_real(end), estimate, max_steps);
+    }
+  }
+
+  std::string coupling_time_stepping() const {
+    const toml::node* c = doc_.get("coupling");
+    const toml::node* t = c && c->is_table() ? c->as_table()->get("time_stepping") : nullptr;
+    return t && t->is_string() ? t->as_string()->get() : std::string("subcycle");
   }
 
   /// Estimated memory of a domain's `particles` or `cells` (docs/scenes.md, "Resource
@@ -801,6 +1087,19 @@ class SceneBuilder {
   Box bounds_{{0, 0, 0}, {1, 1, 1}};
   std::array<BoundarySpec, 6> boundaries_{};
   std::size_t domain_count_ = 0;
+  Params run_, fluid_, run_boundary_;
+  bool all_fit_ = true;
+  static constexpr Real kMaxMach = 1.0;
+  /// Time steps and point-steps (points x steps) a run may need. 1e12 point-steps are 3.5
+  /// days of one core for sph-ale (3.3e6 particle-steps/s measured, 1D ssp-rk2) and 10 hours
+  /// for fv (2.7e7 cell-steps/s); 1e9 steps of even one point print days of ETA.
+  static constexpr Real kMaxSteps = 1e9;
+  static constexpr Real kMaxPointSteps = 1e12;
+  /// Coupled FV cells may be at most this many particle spacings (docs/scenes.md, "Coupling").
+  static constexpr Real kMaxCellOverSpacing = 2.0;
+  /// Cost limits (docs/scenes.md, "Cost checks"): files a run writes, smallest length.
+  static constexpr Real kMaxFiles = 1e5;
+  static constexpr Real kMinLength = 1e-9;
   /// Where /proc/meminfo is missing: assumed, so that absurd counts are still refused.
   static constexpr std::uint64_t kUnknownMemory = std::uint64_t{1} << 40;
   std::optional<std::uint64_t> available_;
@@ -832,23 +1131,12 @@ Scene Scene::load(const std::filesystem::path& file, const std::vector<Override>
     throw SceneError(std::vector<Diagnostic>{
         Diagnostic{SourcePos{file.string(), 0, 0}, fmt::format("cannot read the scene file: {}", why)}});
   };
-  std::error_code ec;
-  const auto status = std::filesystem::status(file, ec);
-  if (ec) fail(ec.message());
-  if (std::filesystem::is_directory(status)) fail("it is a directory");
-  std::ifstream in(file, std::ios::binary);
-  if (!in) fail(std::error_code(errno, std::generic_category()).message());
-  // Read in chunks up to a cap rather than all at once: the path may name a device or a
-  // pipe that never ends.
+  // Regular files only, read without blocking: the path may name a FIFO or a device that
+  // never ends (user_input.hpp).
   std::string text;
-  std::array<char, 65536> chunk{};
-  while (in) {
-    in.read(chunk.data(), static_cast<std::streamsize>(chunk.size()));
-    text.append(chunk.data(), static_cast<std::size_t>(in.gcount()));
-    if (text.size() > kMaxSceneBytes)
-      fail(fmt::format("it is larger than {} MiB; a scene is a short text file", kMaxSceneBytes >> 20));
-  }
-  if (in.bad()) fail("read error");
+  std::string why = read_regular_file(file, kMaxSceneBytes, text);
+  if (why.starts_with("it is larger than")) why += "; a scene is a short text file";
+  if (!why.empty()) fail(why);
   return parse(text, file.string(), overrides, registry);
 }
 
@@ -861,12 +1149,15 @@ Scene Scene::parse(std::string_view text, std::string_view name, const std::vect
   const std::vector<TypeSwitch> switches = prepare_type_switches(doc, overrides, registry);
   for (const TypeSwitch& sw : switches)
     if (!sw.dropped.empty())
-      log().info("--set {}: {} switches from '{}' to '{}'; dropped the scene's {} (given for '{}')", sw.setting,
-                 sw.table, sw.from, sw.to, join(sw.dropped), sw.from);
+      log().info("{}", escape_user(fmt::format("--set {}: {} switches from '{}' to '{}'; dropped the scene's {} (given "
+                                               "for '{}')",
+                                               sw.setting, sw.table, sw.from, sw.to, join(sw.dropped), sw.from)));
   for (const Override& o : overrides) apply_override(doc, o, diags);
 
   Scene scene;
   scene.file_ = file;
+  scene.source_text_ = std::string(text);
+  scene.overrides_ = overrides;
   if (overrides.empty()) {
     scene.text_ = std::string(text);
   } else {

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cstddef>
 #include <span>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -15,6 +16,12 @@ namespace pelton {
 
 /// Threads a parallel region would use now (OMP_NUM_THREADS, omp_set_num_threads()).
 int max_threads();
+/// The most threads OMP_NUM_THREADS may ask for: 4 per hardware thread, at most 256.
+/// A larger value is clamped to it (with thread_setup_warning()).
+int thread_limit();
+/// Why the core did not take OMP_NUM_THREADS as given (too large: clamped; not a positive
+/// whole number: 1 thread), for the command line to print; empty when it did.
+const std::string& thread_setup_warning();
 
 /// Whole-state vector loops of the core (integrator updates, state copies) run on all
 /// threads from this length on; shorter ones stay serial.

@@ -39,7 +39,9 @@ struct SourcePos {
 struct Diagnostic {
   SourcePos pos;
   std::string message;  ///< without the "error: " prefix
-  [[nodiscard]] std::string str() const { return pos.str() + ": error: " + message; }
+  /// "file:line:col: error: message", with control, bidi and invalid UTF-8 characters
+  /// escaped (escape_user, pelton/user_input.hpp): user text is quoted in both parts.
+  [[nodiscard]] std::string str() const;
 };
 
 /// A list of scene problems. Thrown as a whole so that every problem is reported at once.

@@ -55,10 +55,17 @@ class Scene {
   /// The scene as TOML text after overrides (no output file holds it; checkpoints record
   /// the validated values instead, scene_values()).
   [[nodiscard]] const std::string& effective_text() const { return text_; }
+  /// The scene file's text as read, before the overrides (summary.json records it with
+  /// overrides(), so that `pelton run summary.json` repeats the run).
+  [[nodiscard]] const std::string& source_text() const { return source_text_; }
+  /// The `--set` overrides as given, in order.
+  [[nodiscard]] const std::vector<Override>& overrides() const { return overrides_; }
 
  private:
   std::string file_;
   std::string text_;
+  std::string source_text_;
+  std::vector<Override> overrides_;
   Params root_;
   Context context_;
   ReferenceSolution reference_;
