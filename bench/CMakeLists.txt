@@ -20,7 +20,7 @@ target_include_directories(bench_solvers PRIVATE "${CMAKE_SOURCE_DIR}/plugins/so
 add_custom_target(bench_smoke
   COMMAND bench_dispatch --benchmark_min_time=0.01 "--benchmark_filter=/n:1000$"
   COMMAND bench_solvers --benchmark_min_time=0.01 "--benchmark_filter=:10000$|coupled"
-  COMMAND bench_memory "--benchmark_filter=memory/sph/particles:100000/"
+  COMMAND bench_memory "--benchmark_filter=memory/sph(-run)?/particles:100000/"
   DEPENDS ${PELTON_BENCHMARKS} pelton_all_plugins
   WORKING_DIRECTORY "${CMAKE_BINARY_DIR}"
   COMMENT "Running each benchmark program once on its smallest sizes"
