@@ -481,7 +481,11 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
     else r.signal = ctl.interrupt->load();
   }
   Real dt_max = 0, dt_last = 0;  // stable steps of this segment, for the failure diagnostic
+  // Wall time of the longest step: a signal arriving during a step is seen only after it,
+  // so the stop's budget is counted from that much before the loop ends.
+  double longest_step_s = 0;
   while (!r.failure && !r.signal && t < end_time - t_tol) {
+    const auto step_began = Clock::now();
     if (interrupted()) {
       r.signal = ctl.interrupt->load();
       break;
@@ -517,6 +521,7 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
     }
     if (r.failure) break;
     save_good();
+    longest_step_s = std::max(longest_step_s, seconds_since(step_began));
     // At most one snapshot and one checkpoint per step, whatever the intervals; the next
     // times are computed, not found by repeated addition (which stalls below the spacing
     // of doubles at t).
@@ -543,7 +548,9 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
   }
   const bool stopping = r.signal && !r.failure;
   const auto stop_began = Clock::now();
-  constexpr double stop_budget_s = 3.5;  // a stop ends within 5 s of the signal (docs/checkpoints.md)
+  // A stop ends within 5 s of the signal (docs/checkpoints.md): final.csv gets what is left
+  // of 4.5 s after the step the signal may have waited for (at least 0.5 s).
+  const double stop_budget_s = std::max(0.5, 4.5 - longest_step_s);
   if (r.signal && !r.failure) {
     // At a step boundary: the current state is a good one, and the run can continue from it.
     try {
