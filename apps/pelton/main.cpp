@@ -106,15 +106,11 @@ Scene load_recorded(const fs::path& summary, const std::vector<std::string>& ext
   sets.insert(sets.end(), extra.begin(), extra.end());
   Scene scene = Scene::parse(rec.scene_text, rec.scene_file, parse_overrides(sets), reg);
   if (extra.empty()) {
-    const std::map<std::string, std::string> then(rec.scene.begin(), rec.scene.end());
-    std::map<std::string, std::string> now;
-    for (auto& [k, v] : scene_values(scene)) now.emplace(k, v);
     std::vector<std::string> diff;
-    for (const auto& [k, v] : then)
-      if (!now.contains(k)) diff.push_back(fmt::format("{} = {} then, not a key now", k, v));
-      else if (now[k] != v) diff.push_back(fmt::format("{} = {} then, {} now", k, v, now[k]));
-    for (const auto& [k, v] : now)
-      if (!then.contains(k)) diff.push_back(fmt::format("{} = {} now, not a key then", k, v));
+    for (const auto& d : scene_value_differences(rec.scene, scene))
+      diff.push_back(!d.now    ? fmt::format("{} = {} then, not a key now", d.key, *d.then)
+                     : !d.then ? fmt::format("{} = {} now, not a key then", d.key, *d.now)
+                               : fmt::format("{} = {} then, {} now", d.key, *d.then, *d.now));
     if (!diff.empty()) {
       std::string msg = escape_user(fmt::format("{}: error: this Pelton reads the recorded scene differently "
                                                 "(defaults or schemas changed since Pelton {}); the run would not be "

@@ -28,17 +28,9 @@ constexpr std::string_view kMagic = "PELTON-CHECKPOINT";
 constexpr std::string_view kPrefix = "checkpoint_";
 constexpr std::string_view kSuffix = ".ckpt";
 
-std::uint64_t fnv1a(std::string_view bytes) {
-  std::uint64_t h = 14695981039346656037ULL;
-  for (const char c : bytes) {
-    h ^= static_cast<unsigned char>(c);
-    h *= 1099511628211ULL;
-  }
-  return h;
-}
+constexpr std::uint64_t kFnvOffset = 14695981039346656037ULL;
 
-const char* byte_order() { return std::endian::native == std::endian::little ? "little" : "big"; }
-
+/// FNV-1a over `bytes`, continuing from the hash `h` of what came before them.
 std::uint64_t fnv1a_continue(std::uint64_t h, std::string_view bytes) {
   for (const char c : bytes) {
     h ^= static_cast<unsigned char>(c);
@@ -46,6 +38,10 @@ std::uint64_t fnv1a_continue(std::uint64_t h, std::string_view bytes) {
   }
   return h;
 }
+
+std::uint64_t fnv1a(std::string_view bytes) { return fnv1a_continue(kFnvOffset, bytes); }
+
+const char* byte_order() { return std::endian::native == std::endian::little ? "little" : "big"; }
 
 std::string_view bytes_of(const std::vector<Real>& v) {
   if (v.empty()) return {};  // data() may be null
@@ -105,7 +101,7 @@ void write_checkpoint(const fs::path& file, const Checkpoint& c, const std::func
     arrays.push_back(&d.extra);
   }
   arrays.push_back(&c.coupling);
-  std::uint64_t hash = 14695981039346656037ULL;
+  std::uint64_t hash = kFnvOffset;
   std::size_t payload_bytes = 0;
   for (const auto* v : arrays) {
     hash = fnv1a_continue(hash, bytes_of(*v));
@@ -287,24 +283,36 @@ bool restart_may_change(std::string_view key) {
   return key.starts_with("run.checkpoint_");
 }
 
+std::vector<SceneValueDifference> scene_value_differences(
+    const std::vector<std::pair<std::string, std::string>>& recorded, const Scene& scene,
+    bool (*ignore)(std::string_view)) {
+  const std::map<std::string, std::string> then(recorded.begin(), recorded.end());
+  std::map<std::string, std::string> now;
+  for (auto& [k, v] : scene_values(scene)) now.emplace(k, v);
+  std::vector<SceneValueDifference> out;
+  for (const auto& [k, v] : then) {
+    if (ignore && ignore(k)) continue;
+    const auto it = now.find(k);
+    if (it == now.end()) out.push_back({k, v, std::nullopt});
+    else if (it->second != v) out.push_back({k, v, it->second});
+  }
+  for (const auto& [k, v] : now)
+    if (!(ignore && ignore(k)) && !then.contains(k)) out.push_back({k, std::nullopt, v});
+  return out;
+}
+
 std::vector<std::string> restart_mismatches(const Checkpoint& c, const Scene& scene,
                                             const std::vector<std::pair<std::string, std::string>>& plugins) {
   std::vector<std::string> out;
   if (auto e = restart_end_time_problem(c, scene)) out.push_back(*e);
-  const std::map<std::string, std::string> then(c.scene.begin(), c.scene.end());
-  std::map<std::string, std::string> now;
-  for (auto& [k, v] : scene_values(scene)) now.emplace(k, v);
-  for (const auto& [k, v] : then) {
-    if (restart_may_change(k)) continue;
-    const auto it = now.find(k);
-    if (it == now.end())
-      out.push_back(fmt::format("scene key {} = {} in the checkpoint is not in the scene", k, v));
-    else if (it->second != v)
-      out.push_back(fmt::format("scene key {}: the checkpoint was made with {}, the scene says {}", k, v, it->second));
+  for (const auto& d : scene_value_differences(c.scene, scene, restart_may_change)) {
+    if (!d.now)
+      out.push_back(fmt::format("scene key {} = {} in the checkpoint is not in the scene", d.key, *d.then));
+    else if (!d.then)
+      out.push_back(fmt::format("scene key {} = {} is not in the checkpoint's scene", d.key, *d.now));
+    else
+      out.push_back(fmt::format("scene key {}: the checkpoint was made with {}, the scene says {}", d.key, *d.then, *d.now));
   }
-  for (const auto& [k, v] : now)
-    if (!restart_may_change(k) && !then.contains(k))
-      out.push_back(fmt::format("scene key {} = {} is not in the checkpoint's scene", k, v));
   const std::map<std::string, std::string> p_then(c.plugins.begin(), c.plugins.end());
   const std::map<std::string, std::string> p_now(plugins.begin(), plugins.end());
   for (const auto& [p, v] : p_then) {

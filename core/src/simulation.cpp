@@ -688,7 +688,7 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
     j["checkpoints"] = ckpts;
     j["stop_writes"] = stop_writes;
     j["final_csv_written"] = r.final_csv_written;
-    if (snapshot > 0) j["profiles_index"] = "profiles.csv";
+    if (snapshot > 0) j["profiles_index"] = profile_index_name;
     if (r.signal)
       j["interrupted"] = {{"signal", r.signal},
                           {"name", signal_name(r.signal)},

@@ -82,6 +82,17 @@ void write_checkpoint(const std::filesystem::path& file, const Checkpoint& c, co
 
 /// Every key of the validated scene with its value as TOML, in a stable order.
 [[nodiscard]] std::vector<std::pair<std::string, std::string>> scene_values(const Scene& scene);
+/// A key whose value differs between a recorded scene (a checkpoint's, a summary's) and
+/// `scene`: `then` or `now` is empty where the key exists on one side only.
+struct SceneValueDifference {
+  std::string key;
+  std::optional<std::string> then, now;
+};
+/// The differences between `recorded` (scene_values() of an earlier scene) and `scene`,
+/// recorded keys first, in key order; keys for which `ignore` returns true are left out.
+[[nodiscard]] std::vector<SceneValueDifference> scene_value_differences(
+    const std::vector<std::pair<std::string, std::string>>& recorded, const Scene& scene,
+    bool (*ignore)(std::string_view) = nullptr);
 /// Keys a restart may change: how long to run and what to write (run.end_time,
 /// run.max_steps, run.output_every, run.stop_writes, run.checkpoint_*). Everything else is physics.
 [[nodiscard]] bool restart_may_change(std::string_view key);
