@@ -260,10 +260,10 @@ std::vector<Case> strong_cases(const Tait& eos) {
       {{r0, 200.0}, {r0, -200.0}, 0, "collision +-200 m/s"},
       {{1.1 * r0, 200.0}, {r0, -200.0}, 0, "collision +-200 m/s, density ratio 1.1"},
       {{g1, 200.0}, {r0, -200.0}, 0, "collision +-200 m/s at 1 GPa"},
-      {{r0, -0.45 * dv}, {r0, 0.45 * dv}, 0, "rarefaction at 0.9 of vacuum du", false},
-      {{r0, -0.495 * dv}, {r0, 0.495 * dv}, 0, "rarefaction at 0.99 of vacuum du", false},
+      {{r0, -0.45 * dv}, {r0, 0.45 * dv}, 0, "rarefaction at 0.9 of vacuum du"},
+      {{r0, -0.495 * dv}, {r0, 0.495 * dv}, 0, "rarefaction at 0.99 of vacuum du"},
       {{1.1 * r0, -0.3 * 0.95 * dva}, {r0, 0.7 * 0.95 * dva}, 0,
-       "asymmetric rarefaction at 0.95 of vacuum du", false},
+       "asymmetric rarefaction at 0.95 of vacuum du"},
       {{r0, -0.6 * dv}, {r0, 0.6 * dv}, 0, "cavitating (1.2 of vacuum du)", false},
   };
   std::vector<Case> out;
@@ -587,6 +587,79 @@ CheckResult check_vacuum(const RiemannSolver& solver) {
                               : std::string())};
 }
 
+// Below the vacuum threshold a solution exists (the exact solver finds it): every solver
+// must solve it, up to 1 % below the threshold, with finite fluxes whose implied densities
+// stay positive (riemann.hpp, "Vacuum"). A solver that reports vacuum earlier stops runs
+// whose physics has no problem (the acoustic star pressure alone reaches -B at 43 % of the
+// threshold). The message states where each solver first fails, found by bisection.
+CheckResult check_vacuum_threshold(const RiemannSolver& solver) {
+  const Tait& eos = solver.eos();
+  const Real r0 = eos.rho0, g1 = eos.density(1e9);
+  struct Base {
+    RiemannState l, r;
+    Real left_share;  ///< the part of du taken off u_L (the rest is added to u_R)
+    Real shift;       ///< common velocity of both states
+    const char* name;
+  };
+  const std::vector<Base> bases = {
+      {{r0, 0}, {r0, 0}, 0.5, 0.0, "rho0 | rho0"},
+      {{1.1 * r0, 0}, {r0, 0}, 0.3, 0.0, "1.1 rho0 | rho0, asymmetric"},
+      {{g1, 0}, {r0, 0}, 0.5, 0.0, "1 GPa | rho0"},
+      {{r0, 0}, {r0, 0}, 0.5, 300.0, "rho0 | rho0 moving at 300 m/s"},
+  };
+  const std::vector<Real> fractions = {0.3, 0.5, 0.7, 0.8, 0.9, 0.95, 0.99};
+  int n = 0, unsolved = 0, non_finite = 0, negative = 0;
+  std::string unsolved_where, non_finite_where, negative_where, first_failures;
+  const auto at = [&](const Base& b, Real f, Real ray) {
+    const Real du = f * vacuum_du(eos, b.l.rho, b.r.rho);
+    Case k{{b.l.rho, b.shift - b.left_share * du}, {b.r.rho, b.shift + (1 - b.left_share) * du}, ray, b.name};
+    return k;
+  };
+  for (const Base& b : bases) {
+    for (Real f : fractions)
+      for (Real ray : {0.0, b.shift, b.shift + 0.5 * eos.c0, b.shift - 0.5 * eos.c0, b.shift + 2.5 * eos.c0}) {
+        const Case k = at(b, f, ray);
+        const RiemannFlux flux = solve_one(solver, k);
+        ++n;
+        const std::string where = fmt::format("{} at {:.2f} of vacuum du", describe(k), f);
+        if (!finite(flux)) {
+          ++non_finite;
+          non_finite_where = where;
+        } else if (!flux.ok) {
+          ++unsolved;
+          unsolved_where = where;
+        } else {
+          const auto [il, ir] = implied_densities(eos, k, flux);
+          if (!(il > 0.0) || !(ir > 0.0)) {
+            ++negative;
+            negative_where = fmt::format("{} (implied densities {:.6g}, {:.6g})", where, il, ir);
+          }
+        }
+      }
+    // Where the solver first reports vacuum on the ray of the mean velocity (bisection in
+    // the fraction of the threshold; runs_through_vacuum() solvers never do).
+    Real lo = 0.0, hi = 1.5;
+    if (solve_one(solver, at(b, hi, b.shift)).ok) {
+      first_failures += fmt::format("{}{}: never", first_failures.empty() ? "" : "; ", b.name);
+      continue;
+    }
+    for (int it = 0; it < 40; ++it) {
+      const Real mid = 0.5 * (lo + hi);
+      (solve_one(solver, at(b, mid, b.shift)).ok ? lo : hi) = mid;
+    }
+    first_failures += fmt::format("{}{}: {:.4f}", first_failures.empty() ? "" : "; ", b.name, hi);
+  }
+  const bool pass = unsolved == 0 && non_finite == 0 && negative == 0;
+  return {"", pass,
+          fmt::format("{} cases below the vacuum threshold (0.3-0.99 of it; rho0 to 1 GPa, asymmetric, moving; "
+                      "rays 0, u, u -+ c0/2, u + 2.5 c0) must be solved with finite fluxes and positive implied "
+                      "densities; unsolved: {}{}; non-finite: {}{}; implied density <= 0: {}{}; first vacuum "
+                      "reported at (fraction of the exact threshold): {}",
+                      n, unsolved, unsolved ? " (" + unsolved_where + ")" : "", non_finite,
+                      non_finite ? " (" + non_finite_where + ")" : "", negative,
+                      negative ? " (" + negative_where + ")" : "", first_failures)};
+}
+
 // docs/theory.md §9.1, seed shock tube.
 constexpr Real ref_rho_star = 1052.3324349;
 constexpr Real ref_u_star = 80.0609390;
@@ -645,6 +718,7 @@ std::vector<CheckResult> check_riemann(const RiemannSolver& solver, const std::s
   out.push_back(run_check("batch-consistency", [&] { return check_batch(solver); }));
   out.push_back(run_check("weak-waves-vs-exact", [&] { return check_weak_waves(solver); }));
   out.push_back(run_check("vacuum-contract", [&] { return check_vacuum(solver); }));
+  out.push_back(run_check("vacuum-threshold", [&] { return check_vacuum_threshold(solver); }));
   if (name == "exact") {
     out.push_back(run_check("exact-reference", [&] { return check_exact_reference(solver); }));
     out.push_back(run_check("exact-vacuum", [&] { return check_exact_vacuum(solver); }));

@@ -149,28 +149,44 @@ class FlippedDissipation final : public PointwiseRiemann<FlippedDissipation> {
   }
 };
 
-// Acoustic (averaged) star state with the mass flux carried by the upwind side's density
-// instead of the star density: consistent, symmetric and Galilean, momentum right, mass
-// off by O(eps c rho) on weak waves (the old weak-wave check looked at momentum only).
-class DonorCellMassFlux final : public PointwiseRiemann<DonorCellMassFlux> {
+/// What an acoustic (averaged) mutant does with its star state; the side states outside the
+/// acoustic fan and vacuum beyond the threshold are handled by AcousticMutant.
+enum class AcousticFlaw {
+  donor_cell_mass,  ///< mass flux with the upwind side's density instead of the star one
+  early_vacuum,     ///< vacuum reported where the acoustic star pressure reaches -B
+};
+
+// donor_cell_mass: consistent, symmetric and Galilean, momentum right, mass off by
+// O(eps c rho) on weak waves (the old weak-wave check looked at momentum only); where the
+// acoustic star pressure has no density, the HLL flux.
+// early_vacuum: the acoustic solver as it was, vacuum from 43 % of the true threshold on.
+template <AcousticFlaw F>
+class AcousticMutant final : public PointwiseRiemann<AcousticMutant<F>> {
  public:
-  explicit DonorCellMassFlux(const Tait& eos) : PointwiseRiemann(eos) {}
+  explicit AcousticMutant(const Tait& eos) : PointwiseRiemann<AcousticMutant<F>>(eos) {}
   [[nodiscard]] RiemannAccuracy accuracy() const override { return RiemannAccuracy::second_order; }
   RiemannFlux flux(RiemannState l, RiemannState r, Real s) const {
-    const Real pl = eos_.pressure(l.rho), pr = eos_.pressure(r.rho);
-    const Real cl = eos_.sound_speed(l.rho), cr = eos_.sound_speed(r.rho);
-    if (pelton::beyond_vacuum(l.u, r.u, cl, cr, eos_.gamma)) return pelton::vacuum_flux(eos_);
-    if (s < l.u - cl) return pelton::physical_flux(eos_, l, s);
-    if (s > r.u + cr) return pelton::physical_flux(eos_, r, s);
+    const Tait& eos = this->eos_;
+    const Real pl = eos.pressure(l.rho), pr = eos.pressure(r.rho);
+    const Real cl = eos.sound_speed(l.rho), cr = eos.sound_speed(r.rho);
+    if (pelton::beyond_vacuum(l.u, r.u, cl, cr, eos.gamma)) return pelton::vacuum_flux(eos);
+    if (s < l.u - cl) return pelton::physical_flux(eos, l, s);
+    if (s > r.u + cr) return pelton::physical_flux(eos, r, s);
     const Real z = 0.25 * (l.rho + r.rho) * (cl + cr);
     const Real u = 0.5 * (l.u + r.u) - (pr - pl) / (2.0 * z);
     const Real p = 0.5 * (pl + pr) - 0.5 * z * (r.u - l.u);
-    if (!(p > -eos_.B())) return pelton::vacuum_flux(eos_);
-    const Real rho = eos_.density(p);
-    const Real donor = u > s ? l.rho : r.rho;
-    return {donor * (u - s), rho * (u - s) * u + p, true};
+    if constexpr (F == AcousticFlaw::early_vacuum) {
+      if (!(p > -eos.B())) return pelton::vacuum_flux(eos);
+      return pelton::physical_flux(eos, {eos.density(p), u}, s);
+    } else {
+      if (!(p > -eos.B())) return pelton::hll_flux(eos, l, r, s);
+      const Real donor = u > s ? l.rho : r.rho;
+      return {donor * (u - s), eos.density(p) * (u - s) * u + p, true};
+    }
   }
 };
+using DonorCellMassFlux = AcousticMutant<AcousticFlaw::donor_cell_mass>;
+using AcousticVacuum = AcousticMutant<AcousticFlaw::early_vacuum>;
 
 // A correct solver that claims a stricter accuracy class than its own.
 template <class Solver>
@@ -306,6 +322,17 @@ TEST(RiemannConformance, VacuumContractFailsWhenAFailedInterfaceHasOtherValues) 
   expect_fails(RefusesStrongWaves(water), "refuses-strong", "vacuum-contract");
 }
 
+TEST(RiemannConformance, VacuumThresholdFailsForASolverThatReportsVacuumAtTheAcousticLimit) {
+  const auto all = pelton::check_riemann(AcousticVacuum(water), "acoustic-vacuum");
+  const auto& r = result(all, "vacuum-threshold");
+  EXPECT_FALSE(r.passed) << r.detail;
+  // The bisection names where it stops: 2 c0 / gamma of 4 c0 / (gamma - 1) = 0.4286 at rho0.
+  EXPECT_NE(r.detail.find("rho0 | rho0: 0.4286"), std::string::npos) << r.detail;
+  // The other contracts are met: only this check sees it.
+  for (const char* check : {"consistency", "mirror-symmetry", "vacuum-contract", "batch-consistency"})
+    EXPECT_TRUE(result(all, check).passed) << check << ": " << result(all, check).detail;
+}
+
 TEST(RiemannConformance, InTreeSolversPassTheNewChecksInTheirDeclaredClass) {
   const Linearized<AcousticVariant::averaged> averaged(water);
   const Linearized<AcousticVariant::impedance> impedance(water);
@@ -336,8 +363,8 @@ TEST(RiemannConformance, ExactReferenceFailsForAnotherEquationOfState) {
 }
 
 TEST(RiemannConformance, ExactOnlyChecksRunOnlyForTheSolverNamedExact) {
-  EXPECT_EQ(pelton::check_riemann(Hll(water), "hll").size(), 7u);
-  EXPECT_EQ(pelton::check_riemann(Exact(water), "exact").size(), 9u);
+  EXPECT_EQ(pelton::check_riemann(Hll(water), "hll").size(), 8u);
+  EXPECT_EQ(pelton::check_riemann(Exact(water), "exact").size(), 10u);
 }
 
 }  // namespace

@@ -3,6 +3,8 @@
 // are specific to it.
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -89,7 +91,7 @@ TEST_P(EveryRiemannSolver, PassesEveryConformanceCheck) {
   const auto solver = load(GetParam().name, GetParam().params);
   ASSERT_TRUE(solver);
   const auto results = pelton::check_riemann(*solver, GetParam().name);
-  EXPECT_EQ(results.size(), GetParam().name == "exact" ? 9u : 7u);
+  EXPECT_EQ(results.size(), GetParam().name == "exact" ? 10u : 8u);
   for (const auto& r : results) {
     std::cout << "  " << (r.passed ? "PASS " : "FAIL ") << GetParam().name << " " << GetParam().params
               << " " << r.check << ": " << r.detail << "\n";
@@ -174,7 +176,7 @@ TEST(LinearizedSolver, BatchEqualsOneInterfaceCallsBitForBitOnEveryPath) {
       // 4099 interfaces (not a multiple of the vector width): a third weak (jumps below
       // 0.1 %), a third moderate (up to 3 %), a sixth strong (up to 60 %), the rest
       // near vacuum; rays anywhere from far left to far right of the fan.
-      const std::size_t n = 4099;
+      const std::size_t n = 4099, kInvalid = 3001;
       std::vector<Real> rl(n), ul(n), rr(n), ur(n), s(n), m(n), mom(n);
       for (std::size_t i = 0; i < n; ++i) {
         const Real amp = i % 6 < 2 ? 1e-3 : i % 6 < 4 ? 3e-2 : i % 6 == 4 ? 0.6 : 0.0;
@@ -190,6 +192,7 @@ TEST(LinearizedSolver, BatchEqualsOneInterfaceCallsBitForBitOnEveryPath) {
         }
         s[i] = (unit(gen) < 0.9 ? 100.0 : 4000.0) * (2.0 * unit(gen) - 1.0);
       }
+      rl[kInvalid] = std::numeric_limits<Real>::quiet_NaN();  // invalid data: not solved
       const pelton::RiemannBatch b{n, rl.data(), ul.data(), rr.data(), ur.data(), s.data(), m.data(), mom.data()};
       const pelton::RiemannResult res = solver->solve(b);
       // Reference: the header's pointwise flux() (scalar code, the generic Tait), not the
@@ -209,8 +212,10 @@ TEST(LinearizedSolver, BatchEqualsOneInterfaceCallsBitForBitOnEveryPath) {
           ++different;
       }
       EXPECT_EQ(different, 0U) << "gamma " << gamma << ", " << variant;
-      ASSERT_LT(first_failed, n) << "the near-vacuum cases must include failures";
-      EXPECT_EQ(res.failed, first_failed) << "gamma " << gamma << ", " << variant;
+      // Near vacuum and beyond the solver runs through (two-rarefaction, HLL); only the
+      // invalid interface is not solved, and the batch reports it.
+      EXPECT_EQ(first_failed, kInvalid) << "gamma " << gamma << ", " << variant;
+      EXPECT_EQ(res.failed, kInvalid) << "gamma " << gamma << ", " << variant;
     }
   }
 }

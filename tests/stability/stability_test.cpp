@@ -147,10 +147,12 @@ TEST(Cavitation, StopsWithExitThreeAndKeepsTheOutputsWrittenBeforeTheFailure) {
   EXPECT_GT(fin.min_rho, 0.0);
 }
 
-// With the default (linearized) solver the same data are recognised at once: vacuum in the
-// first Riemann problem at the centre face, step 0; final.csv is the initial state.
-TEST(Cavitation, LinearizedSolverReportsVacuumAtTheCentreFaceAtStepZero) {
-  const RunOutput r = pelton_run("cavitation_linearized", kStability / "cavitation_fv.toml", {});
+// The exact solver (which does not run through vacuum) recognises the same data at once:
+// vacuum in the first Riemann problem at the centre face, step 0; final.csv is the initial
+// state. (The default linearized solver runs through vacuum with the HLL flux since it
+// must not stop grid-scale jumps in strong fans: it stops like HLL, below.)
+TEST(Cavitation, ExactSolverReportsVacuumAtTheCentreFaceAtStepZero) {
+  const RunOutput r = pelton_run("cavitation_exact", kStability / "cavitation_fv.toml", {"domains.fv.riemann.type=exact"});
   ASSERT_EQ(r.exit_code, 3) << r.log;
   EXPECT_NE(r.log.find("vacuum in Riemann problem"), std::string::npos) << r.log;
   const auto j = summary(r);
@@ -193,8 +195,8 @@ TEST(StrongShock, DensityRatioTwoCompletesConservingMassWithTheBoundaryImpulseAs
 // (positivity-preserving) and used to run through the cavitating data to the end time with
 // densities of a few kg/m^3 (p within 1e-17 B of -B); the solvers' state check now stops
 // them at the model's vacuum, rho < 1 % of rho0.
-TEST(SolverProblems, HllAndRusanovStopWithADiagnosticOnCavitatingData) {
-  for (const char* rs : {"hll", "rusanov"}) {
+TEST(SolverProblems, HllRusanovAndLinearizedStopWithADiagnosticOnCavitatingData) {
+  for (const char* rs : {"hll", "rusanov", "linearized"}) {
     const RunOutput r = pelton_run(std::string("cavitation_") + rs, kStability / "cavitation_fv.toml",
                              {std::string("domains.fv.riemann.type=") + rs});
     EXPECT_EQ(r.exit_code, 3) << rs << ": cavitation not reported\n" << r.log;
@@ -219,12 +221,30 @@ TEST(SolverProblems, DISABLED_SphUniformFlowThroughTransmissiveFacesStaysUniform
   }
 }
 
-// The linearized (acoustic) solver reports vacuum whenever its star pressure falls below
-// -B, i.e. for u_R - u_L > 2 c0 / gamma = 414 m/s at rho0: at 43 % of the true vacuum
+// The linearized (acoustic) solver used to report vacuum whenever its star pressure fell
+// below -B, i.e. for u_R - u_L > 2 c0 / gamma = 414 m/s at rho0: at 43 % of the true vacuum
 // threshold (966.7 m/s). Two rarefactions at 90 % of the threshold (exact rho* = 464, no
-// vacuum) stop at step 0 with a vacuum diagnostic. Possibly by design of a linearized
-// solver; the diagnostic is nevertheless wrong for these data.
-TEST(SolverProblems, DISABLED_LinearizedSolverRunsRarefactionsAtNinetyPercentOfVacuum) {
+// vacuum) stopped at step 0. It now switches to the two-rarefaction solution there
+// (docs/theory.md §4.2) and completes, with an error of the order of HLL's.
+// Roe's linearisation is not positively conservative: at 90 % of the vacuum threshold
+// SPH-ALE with Roe used to end in a non-finite state at step 40 (densities down to 10
+// kg/m^3 before). Blended into HLL where its intermediate density falls below half the
+// side density (docs/theory.md §4.6), both solvers complete with densities well above 0.
+TEST(SolverProblems, RoeKeepsDensitiesPositiveInRarefactionsAtNinetyPercentOfVacuum) {
+  for (const auto& [scene, domain] : {std::pair{"rarefaction_90_fv.toml", "fv"}, std::pair{"rarefaction_90_sph.toml", "sph"}}) {
+    const RunOutput r = pelton_run(std::string("rarefaction_90_roe_") + domain, kStability / scene,
+                                   {std::string("domains.") + domain + ".riemann.type=roe"});
+    ASSERT_EQ(r.exit_code, 0) << scene << "\n" << r.log;
+    EXPECT_GT(read_profile(r.dir / "final.csv").min_rho, 100.0) << scene;  // exact rho* = 464
+  }
+}
+
+TEST(SolverProblems, LinearizedSolverRunsRarefactionsAtNinetyPercentOfVacuum) {
   const RunOutput r = pelton_run("rarefaction_90_linearized", kStability / "rarefaction_90_fv.toml", {});
-  EXPECT_EQ(r.exit_code, 0) << r.log;
+  ASSERT_EQ(r.exit_code, 0) << r.log;
+  const RunOutput h = pelton_run("rarefaction_90_hll", kStability / "rarefaction_90_fv.toml", {"domains.fv.riemann.type=hll"});
+  ASSERT_EQ(h.exit_code, 0) << h.log;
+  const double l1 = summary(r)["errors"]["rho"]["L1"].get<double>(), l1_hll = summary(h)["errors"]["rho"]["L1"].get<double>();
+  EXPECT_LT(l1, 2.0 * l1_hll) << "linearized " << l1 << ", hll " << l1_hll;
+  EXPECT_GT(read_profile(r.dir / "final.csv").min_rho, 300.0);  // exact rho* = 464, minus smearing
 }

@@ -39,10 +39,10 @@ TEST(StudyOutcomes, RunsThatStopAsExpectedCountAsSuccessAndTheTableNamesEachOutc
   const std::string text = "[[series]]\nlabel = \"shock\"\nscene = \"" + scene("strong_shock_1_5_fv.toml") +
                            "\"\nset = [\"domains.fv.cells=100\"]\n"
                            "[[series]]\nlabel = \"cavitation\"\nscene = \"" + scene("cavitation_fv.toml") +
-                           "\"\nexpect = \"failure\"\ndiagnostic = \"vacuum in Riemann problem\"\n"
+                           "\"\nset = [\"domains.fv.riemann.type=exact\"]\nexpect = \"failure\"\ndiagnostic = \"vacuum in Riemann problem\"\n"
                            "[[series]]\nlabel = \"near vacuum\"\nscene = \"" + scene("rarefaction_90_fv.toml") +
                            "\"\nset = [\"domains.fv.cells=100\"]\nexpect = \"any\"\n"
-                           "sweep = { key = \"domains.fv.riemann.type\", values = [\"linearized\", \"hll\"] }\n";
+                           "sweep = { key = \"domains.fv.riemann.type\", values = [\"exact\", \"hll\"] }\n";
   ASSERT_EQ(run(dir, text), 0);
   const auto rows = read_csv(dir / "out" / "study.csv");
   ASSERT_EQ(rows.size(), 4u);
@@ -90,12 +90,12 @@ TEST(StudyOutcomes, RunsThatStopAsExpectedCountAsSuccessAndTheTableNamesEachOutc
 
 TEST(StudyOutcomes, UnexpectedOutcomesGiveExitThree) {
   const fs::path dir = temp_dir("unexpected");
-  // HLL runs through the cavitating data (a known solver problem), and the linearized
+  // HLL runs through the cavitating data (a known solver problem), and the exact
   // solver stops with another diagnostic than the one the series asks for.
   const std::string text = "[[series]]\nlabel = \"hll\"\nscene = \"" + scene("cavitation_fv.toml") +
                            "\"\nset = [\"domains.fv.cells=100\", \"domains.fv.riemann.type=hll\"]\nexpect = \"failure\"\n"
                            "[[series]]\nlabel = \"other diagnostic\"\nscene = \"" + scene("cavitation_fv.toml") +
-                           "\"\nexpect = \"failure\"\ndiagnostic = \"non-positive volume\"\n";
+                           "\"\nset = [\"domains.fv.riemann.type=exact\"]\nexpect = \"failure\"\ndiagnostic = \"non-positive volume\"\n";
   EXPECT_EQ(run(dir, text), 3);
   const auto rows = read_csv(dir / "out" / "study.csv");
   ASSERT_EQ(rows.size(), 2u);

@@ -31,11 +31,13 @@
 //    it declares runs_through_vacuum(): a flux that needs no sampled state there and keeps
 //    the implied densities of a first-order update positive (hll, rusanov, roe; the
 //    selftest checks it on these cases). It returns its flux with ok = true there, and the
-//    domain stops once a density falls below Tait::vacuum_density(). Any
-//    solver may also report vacuum below the threshold where its own approximate star
-//    state does not exist (the acoustic star pressure falls to -B from u_R - u_L of about
-//    2 c / gamma), but not on strong waves away from vacuum (`pelton selftest`,
-//    positivity).
+//    domain stops once a density falls below Tait::vacuum_density().
+//  - Below the threshold a solution exists: every solver solves it, up to 0.99 of the
+//    threshold, with finite fluxes and positive implied densities (`pelton selftest`,
+//    vacuum-threshold). An approximate star state that does not exist there (the acoustic
+//    one reaches p = -B at 43 % of the threshold) is the solver's problem, not vacuum: the
+//    linearized solver switches to the two-rarefaction solution (docs/theory.md §4.2).
+#include <algorithm>
 #include <cstddef>
 #include <limits>
 #include <string>
@@ -165,6 +167,26 @@ class PointwiseRiemann : public RiemannSolver {
     return solve_pointwise(b, [&self](RiemannState l, RiemannState r, Real s) { return self.flux(l, r, s); });
   }
 };
+
+/// HLL flux with Davis wave speeds in the frame moving with s (docs/theory.md §4.4): the
+/// `hll` solver, and the positive flux other solvers fall back on where no sampled state
+/// exists (beyond the vacuum threshold). A first-order update with it keeps densities
+/// positive; clamping the speeds at 0 folds the supersonic cases into one formula.
+template <class Eos>
+[[nodiscard]] inline RiemannFlux hll_flux(const Eos& eos, RiemannState l, RiemannState r, Real s) {
+  const Real c_l = eos.sound_speed(l.rho), c_r = eos.sound_speed(r.rho);
+  // Frame shift: U is unchanged, F -> F - s U, wave speeds -> S - s.
+  const Real m_l = l.rho * (l.u - s), m_r = r.rho * (r.u - s);
+  const Real f_l = m_l * l.u + eos.pressure(l.rho);
+  const Real f_r = m_r * r.u + eos.pressure(r.rho);
+  // S_R - S_L > 0 always since c > 0.
+  const Real sl = std::min(std::min(l.u - c_l, r.u - c_r) - s, 0.0);
+  const Real sr = std::max(std::max(l.u + c_l, r.u + c_r) - s, 0.0);
+  const Real inv = 1.0 / (sr - sl);
+  const Real mass = (sr * m_l - sl * m_r + sl * sr * (r.rho - l.rho)) * inv;
+  const Real momentum = (sr * f_l - sl * f_r + sl * sr * (r.rho * r.u - l.rho * l.u)) * inv;
+  return {mass, momentum, true};
+}
 
 /// Physical (Euler) flux in a frame moving with normal velocity s.
 inline RiemannFlux physical_flux(const Tait& eos, RiemannState q, Real s) {

@@ -17,11 +17,69 @@ enum class AcousticVariant {
   impedance,  ///< Z = rho c weighted: exact for linear acoustics across an impedance jump
 };
 
+/// Below this star pressure (as a fraction of -B) the acoustic star state is blended into
+/// the two-rarefaction solution, which it equals from twice this depth on (docs/theory.md
+/// §4.2, "Strong rarefactions"). The acoustic pressure falls linearly with u_R - u_L and
+/// reaches -B at 43 % of the vacuum threshold, where no state exists; the two-rarefaction
+/// solution is exact for two rarefactions and has the exact threshold. At -B/4 (u_R - u_L
+/// about 250 m/s in water at rest) the two differ by under 1 % in density.
+inline constexpr Real strong_rarefaction_start = 0.25;
+
+/// The exact solution of a Riemann problem made of two rarefactions (docs/theory.md §4.2),
+/// sampled on the ray x/t = s: the Riemann invariants u -+ 2c/(gamma - 1) are exact for the
+/// barotropic Tait fluid. A wave the invariants call compressive (c* above its side) is
+/// taken as a jump at the mean of its head and tail speeds. Requires c* > 0 (no vacuum).
+template <class Eos>
+[[nodiscard]] RiemannFlux two_rarefaction_flux(const Eos& eos, RiemannState l, RiemannState r, Real c_l, Real c_r,
+                                               Real s) {
+  const Real gamma = eos.gamma, gm1 = gamma - 1.0;
+  const Real c_star = 0.5 * (c_l + c_r) - 0.25 * gm1 * (r.u - l.u);
+  const Real u_star = 0.5 * (l.u + r.u) + (c_l - c_r) / gm1;
+  const auto state = [&](Real c, Real u) {
+    const Real rho = eos.rho0 * std::pow(c / eos.c0, 2.0 / gm1);
+    const Real m = rho * (u - s);
+    return RiemannFlux{m, m * u + eos.pressure(rho), true};
+  };
+  const auto side = [&](RiemannState k) {
+    const Real m = k.rho * (k.u - s);
+    return RiemannFlux{m, m * k.u + eos.pressure(k.rho), true};
+  };
+  const Real k = 2.0 / (gamma + 1.0);
+  // Left wave: head u_L - c_L, tail u* - c*.
+  const Real head_l = l.u - c_l, tail_l = u_star - c_star;
+  if (c_star <= c_l) {
+    if (s <= head_l) return side(l);
+    if (s < tail_l) {
+      const Real c = k * (c_l + 0.5 * gm1 * (l.u - s));
+      return state(c, s + c);
+    }
+  } else if (s < 0.5 * (head_l + tail_l)) {
+    return side(l);
+  }
+  // Right wave: tail u* + c*, head u_R + c_R.
+  const Real head_r = r.u + c_r, tail_r = u_star + c_star;
+  if (c_star <= c_r) {
+    if (s >= head_r) return side(r);
+    if (s > tail_r) {
+      const Real c = k * (c_r - 0.5 * gm1 * (r.u - s));
+      return state(c, s - c);
+    }
+  } else if (s > 0.5 * (head_r + tail_r)) {
+    return side(r);
+  }
+  return state(c_star, u_star);
+}
+
 template <AcousticVariant V>
 class Linearized final : public RiemannSolver {
  public:
   explicit Linearized(const Tait& eos) : RiemannSolver(eos) {}
   [[nodiscard]] RiemannAccuracy accuracy() const override { return RiemannAccuracy::second_order; }
+  /// Beyond the vacuum threshold the HLL flux, ok = true (docs/theory.md §4.2): a grid-scale
+  /// jump between two cells of a strong rarefaction fan can pass the threshold while the flow
+  /// itself is far from cavitation (u = -+400 m/s, rho* = 556); the run then stops only when
+  /// a density really falls below Tait::vacuum_density().
+  [[nodiscard]] bool runs_through_vacuum() const override { return true; }
 
   RiemannResult solve(const RiemannBatch& b) const override {
     // Water's gamma = 7 with the powers fixed at compile time; any other gamma through
@@ -99,7 +157,9 @@ class Linearized final : public RiemannSolver {
       z -= dz;
       const bool solvable = !beyond_vacuum(ul, ur, c_l, c_r, gamma);  // else vacuum on every ray
       const bool settled =
-          solvable & (left | right | ((p_e > -B) & (y > 0) & positive & Tait::newton_converged(dz, z)));
+          solvable &
+          (left | right |
+           ((p_e > -strong_rarefaction_start * B) & (y > 0) & positive & Tait::newton_converged(dz, z)));
       // Two-way selects of values computed above: GCC if-converts those into blends.
       const Real rho_e = rho0 * z;
       const Real rho_o = right ? rr : rho_e, u_o = right ? ur : u_e, p_o = right ? p_r : p_e;
@@ -123,8 +183,9 @@ class Linearized final : public RiemannSolver {
   [[nodiscard]] static RiemannFlux flux_of(const Eos& eos, RiemannState l, RiemannState r, Real s) {
     const Real p_l = eos.pressure(l.rho), p_r = eos.pressure(r.rho);
     const Real c_l = eos.sound_speed(l.rho), c_r = eos.sound_speed(r.rho);
-    // At and beyond the vacuum threshold no ray is solved (riemann.hpp, "Vacuum").
-    if (beyond_vacuum(l.u, r.u, c_l, c_r, eos.gamma)) return vacuum_flux(eos);
+    // At and beyond the vacuum threshold no state exists: the positive HLL flux
+    // (riemann.hpp, "Vacuum").
+    if (beyond_vacuum(l.u, r.u, c_l, c_r, eos.gamma)) return hll_flux(eos, l, r, s);
     Real u_e, p_e;
     star(l.rho, l.u, r.rho, r.u, p_l, p_r, c_l, c_r, u_e, p_e);
     // Wave selection on the ray x/t = s: outside the acoustic fan the upwind state.
@@ -136,9 +197,18 @@ class Linearized final : public RiemannSolver {
       const Real m = r.rho * (r.u - s);
       return {m, m * r.u + p_r, true};
     }
-    // The acoustic star pressure has no floor: below -B (tension beyond the vacuum
-    // density) no state exists. Report it with the vacuum values.
-    if (!(p_e > -eos.B())) return vacuum_flux(eos);
+    // Strong rarefactions: the acoustic star pressure has no floor (below -B no state
+    // exists, from 43 % of the vacuum threshold on); blend into the two-rarefaction solution.
+    const Real start = -strong_rarefaction_start * eos.B();
+    if (std::isnan(p_e)) return vacuum_flux(eos);  // invalid data: not solved
+    if (!(p_e > start)) {
+      const RiemannFlux tr = two_rarefaction_flux(eos, l, r, c_l, c_r, s);
+      const Real a = std::min<Real>(1.0, (start - p_e) / (strong_rarefaction_start * eos.B()));
+      if (!(a < 1.0)) return tr;  // also NaN data
+      const Real rho_a = eos.density_near(p_e, Tait::density_taylor(eos.gamma, l.rho, p_l, c_l, p_e));
+      const Real m_a = rho_a * (u_e - s);
+      return {(1.0 - a) * m_a + a * tr.mass, (1.0 - a) * (m_a * u_e + p_e) + a * tr.momentum, true};
+    }
     // The EOS expanded about the left state to second order is close to rho(p_e) (third
     // order in p_e - p_l): a good start for the Newton iteration that replaces a pow.
     const Real rho_e = eos.density_near(p_e, Tait::density_taylor(eos.gamma, l.rho, p_l, c_l, p_e));

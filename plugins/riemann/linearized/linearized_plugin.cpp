@@ -22,7 +22,9 @@ void register_linearized(pelton::Host& host) {
   host.add<pelton::RiemannSolver>(
       "linearized",
       "acoustic (linearised) solver; rho_E = rho(p_E) from the EOS; state selected on the ray "
-      "x/t = s (L left of u_L - c_L, R right of u_R + c_R, star between)",
+      "x/t = s (L left of u_L - c_L, R right of u_R + c_R, star between); below p_E = -B/4 blended into "
+      "the two-rarefaction solution (exact vacuum threshold); beyond the threshold the HLL flux "
+      "(runs through vacuum)",
       schema,
       [](const pelton::Params& p, const pelton::Context& ctx) -> std::shared_ptr<pelton::RiemannSolver> {
         if (p.string("variant") == "impedance")

@@ -46,8 +46,18 @@ class Roe final : public PointwiseRiemann<Roe> {
     const Real a1 = drho - a2;
     const Real k1 = harten(u - c - s, c) * a1;
     const Real k2 = harten(u + c - s, c) * a2;
-    return {0.5 * (m_l + m_r) - 0.5 * (k1 + k2),
-            0.5 * (f_l + f_r) - 0.5 * (k1 * (u - c) + k2 * (u + c)), true};
+    const RiemannFlux roe{0.5 * (m_l + m_r) - 0.5 * (k1 + k2), 0.5 * (f_l + f_r) - 0.5 * (k1 * (u - c) + k2 * (u + c)),
+                          true};
+    // Positivity near vacuum (docs/theory.md §4.6): the linearisation is not positively
+    // conservative (Einfeldt 1991). Its intermediate state U_L + a1 r1 has density
+    // rho_L + a1; where that falls below half the smaller side density (a strong
+    // rarefaction), the flux is blended into HLL's, fully from a quarter on.
+    const Real mid = l.rho + a1, lo_half = 0.5 * lo;
+    if (mid >= lo_half) return roe;
+    const RiemannFlux hll = hll_flux(eos_, l, r, s);
+    const Real a = std::min<Real>(1.0, (lo_half - mid) / (0.5 * lo_half));
+    if (!(a < 1.0)) return hll;
+    return {(1.0 - a) * roe.mass + a * hll.mass, (1.0 - a) * roe.momentum + a * hll.momentum, true};
   }
 
  private:
