@@ -280,7 +280,8 @@ bool restart_may_change(std::string_view key) {
                                                    "run.stop_writes"};
   for (auto k : free_keys)
     if (key == k) return true;
-  return key.starts_with("run.checkpoint_");
+  // What a run writes does not change what it computes.
+  return key.starts_with("run.checkpoint_") || key.starts_with("output.");
 }
 
 std::vector<SceneValueDifference> scene_value_differences(

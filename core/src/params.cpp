@@ -89,6 +89,15 @@ std::string format_value(const ParamValue& v) {
 std::string ParamSpec::describe() const {
   std::string kind = to_string(type);
   if (type == ParamType::component && !alternatives) kind = fmt::format("{} component", to_string(category));
+  if (type == ParamType::real_array) {
+    kind = integral ? "integer array" : "real array";
+    if (scalar_ok) kind = (integral ? "integer or " : "real or ") + kind;
+    if (table_form) {
+      std::vector<std::string> keys;
+      for (const auto& k : table_form->specs()) keys.push_back(k.name);
+      kind += fmt::format(" or table {{ {} }}", detail::join(keys));
+    }
+  }
   std::vector<std::string> parts;
   if (required) parts.emplace_back("required");
   if (default_value) parts.push_back("default " + format_value(*default_value));
@@ -139,6 +148,10 @@ ParamSpec& Schema::choice(std::string name, std::vector<std::string> choices, st
 }
 ParamSpec& Schema::reals(std::string name, std::string doc) {
   return add(std::move(name), ParamType::real_array, std::move(doc));
+}
+ParamSpec& ParamSpec::or_table(Schema form) {
+  table_form = std::make_shared<const Schema>(std::move(form));
+  return *this;
 }
 ParamSpec& Schema::component(std::string name, Category c, std::string default_type, std::string doc) {
   ParamSpec& s = add(std::move(name), ParamType::component, std::move(doc));
@@ -215,8 +228,14 @@ std::string Params::string(std::string_view key) const {
   wrong_type(*impl_, key, "a string");
 }
 
+bool Params::is_array(std::string_view key) const { return lookup(*impl_, key).is_array(); }
+bool Params::is_table(std::string_view key) const { return impl_->subs.contains(key) && lookup(*impl_, key).is_table(); }
+
 std::vector<Real> Params::reals(std::string_view key) const {
-  const auto* a = lookup(*impl_, key).as_array();
+  const toml::node& n = lookup(*impl_, key);
+  if (auto f = n.as_floating_point()) return {f->get()};
+  if (auto i = n.as_integer()) return {static_cast<Real>(i->get())};
+  const auto* a = n.as_array();
   if (!a) wrong_type(*impl_, key, "an array of reals");
   std::vector<Real> out;
   out.reserve(a->size());

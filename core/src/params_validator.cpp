@@ -222,7 +222,12 @@ std::string expected_text(const ParamSpec& spec) {
     case ParamType::boolean: return "a boolean";
     case ParamType::string: return "a string";
     case ParamType::choice: return "a string, one of " + join(spec.choices);
-    case ParamType::real_array: return "an array of reals";
+    case ParamType::real_array: {
+      std::string t = spec.integral ? "an array of integers" : "an array of reals";
+      if (spec.scalar_ok) t = (spec.integral ? "an integer or " : "a real or ") + t;
+      if (spec.table_form) t += " or a table";
+      return t;
+    }
     case ParamType::table: return "a table";
     case ParamType::component: return "a table";
   }
@@ -267,6 +272,10 @@ void insert_default(const ParamSpec& spec, toml::table& out) {
       if (auto s = std::get_if<std::string>(&v)) return void(out.insert_or_assign(spec.name, *s));
       break;
     case ParamType::real_array:
+      if (spec.scalar_ok) {  // a bare number as the default (kept as given, like a value)
+        if (auto i = std::get_if<std::int64_t>(&v)) return void(out.insert_or_assign(spec.name, *i));
+        if (auto r = std::get_if<Real>(&v)) return void(out.insert_or_assign(spec.name, *r));
+      }
       if (auto a = std::get_if<std::vector<Real>>(&v)) {
         toml::array arr;
         for (Real x : *a) arr.push_back(x);
@@ -353,6 +362,14 @@ std::shared_ptr<Params::Impl> Validator::table(const toml::table* in, const Sche
                              spec.doc.empty() ? "" : ": ", spec.doc));
     };
 
+    // An array key whose table form was given (ParamSpec::or_table): a nested table.
+    if (n && spec.type == ParamType::real_array && spec.table_form && n->is_table()) {
+      auto child = table(n->as_table(), *spec.table_form, key_path, npos);
+      out->values.insert_or_assign(spec.name, child->values);
+      out->subs.emplace(spec.name, std::move(child));
+      out->keys.push_back(spec.name);
+      continue;
+    }
     const bool nested = spec.type == ParamType::component || spec.type == ParamType::table;
     if (nested) {
       // An optional component without a default may be left out (has() is then false).
@@ -452,6 +469,23 @@ bool Validator::scalar(const toml::node& n, const ParamSpec& spec, const std::st
       return true;
     }
     case ParamType::real_array: {
+      const auto integral_ok = [&](const toml::node& e, const std::string& what, const SourcePos& epos) {
+        if (!spec.integral || e.is_integer()) return true;
+        error(epos, fmt::format("{} = {}: expected an integer", what, format_node(e)));
+        return false;
+      };
+      if (spec.scalar_ok && is_number(n)) {
+        const Real v = number(n);
+        if (!integral_ok(n, path, pos)) return false;
+        if (!std::isfinite(v)) {
+          error(pos, fmt::format("{} = {} is not a finite number", path, format_node(n)));
+          return false;
+        }
+        if (!in_range(v, spec)) return out_of_range(path, format_node(n));
+        if (const auto* i = n.as_integer()) out.values.insert_or_assign(spec.name, i->get());
+        else out.values.insert_or_assign(spec.name, v);
+        return true;
+      }
       const auto* a = n.as_array();
       if (!a) return wrong_type();
       bool ok = true;
@@ -471,14 +505,17 @@ bool Validator::scalar(const toml::node& n, const ParamSpec& spec, const std::st
           continue;
         }
         const Real v = number(e);
-        if (!std::isfinite(v)) {
+        if (!integral_ok(e, entry, epos)) {
+          ok = false;
+        } else if (!std::isfinite(v)) {
           error(epos, fmt::format("{} = {} is not a finite number", entry, format_node(e)));
           ok = false;
         } else if (!in_range(v, spec)) {
           error(epos, fmt::format("{} = {} is out of range; valid: {}", entry, format_node(e), range_text(spec)));
           ok = false;
         }
-        values.push_back(v);
+        if (const auto* i = e.as_integer(); i && spec.integral) values.push_back(i->get());
+        else values.push_back(v);
       }
       if (!ok) return false;
       out.values.insert_or_assign(spec.name, std::move(values));

@@ -343,6 +343,7 @@ class SceneBuilder {
 
     add(*root, "domains", stage_domains(out.context));
     if (domain_count_ > 1 || doc_.contains("coupling")) add(*root, "coupling", stage_coupling(out.context));
+    add(*root, "output", core_table("output", detail::output_schema()));
     out.root = Params(std::move(root));
     return out;
   }

@@ -117,4 +117,13 @@ Schema coupling_schema() {
   return s;
 }
 
+Schema output_schema() {
+  Schema s;
+  s.boolean("vtk",
+            "also write VTK XML snapshots (particles .vtp, FV blocks .vtr, a .pvd collection) at every "
+            "run.output_every and at the end, for ParaView (docs/output.md)")
+      .def(false);
+  return s;
+}
+
 }  // namespace pelton::detail

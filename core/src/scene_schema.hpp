@@ -9,8 +9,8 @@
 namespace pelton::detail {
 
 inline constexpr std::array<std::string_view, 6> face_names{"xmin", "xmax", "ymin", "ymax", "zmin", "zmax"};
-inline constexpr std::array<std::string_view, 7> scene_tables{"boundary", "coupling", "domains", "fluid",
-                                                               "geometry", "initial", "run"};
+inline constexpr std::array<std::string_view, 8> scene_tables{"boundary", "coupling", "domains", "fluid",
+                                                               "geometry", "initial", "output", "run"};
 
 Schema run_schema();
 /// `dim` = 0: the dimension itself is invalid; arrays then take 1 to 3 entries.
@@ -22,5 +22,7 @@ Schema boundary_schema();
 /// One variant spec named "initial"; its defaults depend on the fluid and the domain.
 Schema initial_schema(Real rho0, Real length);
 Schema coupling_schema();
+/// [output]: which files a run writes besides final.csv and summary.json.
+Schema output_schema();
 
 }  // namespace pelton::detail

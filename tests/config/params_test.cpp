@@ -1,6 +1,8 @@
 // Schema, ParamSpec::describe, Params accessors, defaults and positions.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include "config_support.hpp"
 #include "pelton/params.hpp"
 
@@ -206,4 +208,58 @@ TEST(Params, OptionalComponentWithoutDefaultMayBeOmitted) {
   EXPECT_EQ(given.sub("limiter_kernel").type(), "test-kernel");
   EXPECT_EQ(from_toml_errors("", s, &reg),
             std::vector<std::string>{"p.toml:1:1: error: missing required key needed (table: a table that must be written)"});
+}
+
+namespace {
+pelton::Schema block_schema() {
+  pelton::Schema s;
+  s.reals("cells", "cells per axis").scalar_or_array().integers().length(1, 3).at_least(1).def(std::int64_t{4});
+  pelton::Schema box;
+  box.reals("lower", "lower corner").length(2, 2).require();
+  box.reals("upper", "upper corner").length(2, 2).require();
+  s.reals("region", "[lo, hi] or { lower, upper }").length(2, 2).or_table(box);
+  return s;
+}
+/// The single error of `text`, which must contain `what`.
+void expect_one_error(std::string_view text, std::string_view what) {
+  const auto errors = from_toml_errors(text, block_schema());
+  ASSERT_EQ(errors.size(), 1u) << text;
+  EXPECT_NE(errors[0].find(what), std::string::npos) << errors[0];
+}
+}  // namespace
+
+TEST(ScalarOrArray, ABareNumberReadsAsOneEntryAndKeepsItsType) {
+  const auto p = pelton::Params::from_toml("cells = 100", block_schema(), "p.toml");
+  EXPECT_FALSE(p.is_array("cells"));
+  EXPECT_EQ(p.integer("cells"), 100);
+  EXPECT_EQ(p.reals("cells"), std::vector<double>{100.0});
+  const auto q = pelton::Params::from_toml("cells = [100, 50]", block_schema(), "p.toml");
+  EXPECT_TRUE(q.is_array("cells"));
+  EXPECT_EQ(q.reals("cells"), (std::vector<double>{100.0, 50.0}));
+  const auto d = pelton::Params::from_toml("", block_schema(), "p.toml");
+  EXPECT_EQ(d.integer("cells"), 4);
+}
+
+TEST(ScalarOrArray, IntegralEntriesRangeAndLengthAreCheckedInBothForms) {
+  expect_one_error("cells = 2.5", "p.toml:1:9: error: cells = 2.5: expected an integer");
+  expect_one_error("cells = [10, 2.5]", "cells[1] = 2.5: expected an integer");
+  expect_one_error("cells = 0", "out of range");
+  expect_one_error("cells = [1, 2, 3, 4]", "has 4 entries; expected 1 to 3 entries");
+  expect_one_error("cells = 'many'", "expected an integer or an array of integers, got string");
+}
+
+TEST(OrTable, TheTableFormIsValidatedAgainstItsSchemaAndReadWithSub) {
+  const auto p = pelton::Params::from_toml("region = { lower = [0, 0], upper = [1, 2] }", block_schema(), "p.toml");
+  ASSERT_TRUE(p.is_table("region"));
+  EXPECT_FALSE(p.is_array("region"));
+  EXPECT_EQ(p.sub("region").reals("upper"), (std::vector<double>{1.0, 2.0}));
+  const auto q = pelton::Params::from_toml("region = [0.25, 0.75]", block_schema(), "p.toml");
+  EXPECT_FALSE(q.is_table("region"));
+  EXPECT_EQ(q.reals("region"), (std::vector<double>{0.25, 0.75}));
+  const auto typo = from_toml_errors("region = { lower = [0, 0], uppr = [1, 2] }", block_schema());
+  EXPECT_TRUE(std::any_of(typo.begin(), typo.end(), [](const std::string& e) { return e.find("region.uppr") != e.npos; }));
+  expect_one_error("region = 'x'", "expected an array of reals or a table");
+  const pelton::Schema schema = block_schema();
+  const pelton::ParamSpec* r = schema.find("region");
+  EXPECT_NE(r->describe().find("real array or table { lower, upper }"), std::string::npos) << r->describe();
 }

@@ -77,6 +77,14 @@ struct ParamSpec {
   /// instead of the registry.
   std::shared_ptr<const Schema> nested;
   std::shared_ptr<const std::vector<std::pair<std::string, Schema>>> alternatives;
+  /// For ParamType::real_array: a bare number is accepted too (kept as given; Params::reals
+  /// returns it as one entry), e.g. `cells = 100` or `cells = [100, 50]`.
+  bool scalar_ok = false;
+  /// For ParamType::real_array: every entry (and a bare number) must be an integer.
+  bool integral = false;
+  /// For ParamType::real_array: a table validated against this schema is accepted too,
+  /// e.g. `region = [0.4, 0.6]` (1D) or `region = { lower = [...], upper = [...] }`.
+  std::shared_ptr<const Schema> table_form;
 
   ParamSpec& def(ParamValue v) { default_value = std::move(v); return *this; }
   ParamSpec& require() { required = true; return *this; }
@@ -84,6 +92,9 @@ struct ParamSpec {
   ParamSpec& at_least(Real lo) { min = lo; return *this; }
   ParamSpec& positive() { min = 0.0; min_exclusive = true; return *this; }
   ParamSpec& length(std::size_t lo, std::size_t hi) { min_length = lo; max_length = hi; return *this; }
+  ParamSpec& scalar_or_array() { scalar_ok = true; return *this; }
+  ParamSpec& integers() { integral = true; return *this; }
+  ParamSpec& or_table(Schema form);
   [[nodiscard]] std::string describe() const;  ///< one line: type, default, range/choices, doc
 };
 
@@ -126,7 +137,12 @@ class Params {
   [[nodiscard]] std::int64_t integer(std::string_view key) const;
   [[nodiscard]] bool boolean(std::string_view key) const;
   [[nodiscard]] std::string string(std::string_view key) const;
+  /// An array of numbers; a bare number (ParamSpec::scalar_or_array) as one entry.
   [[nodiscard]] std::vector<Real> reals(std::string_view key) const;
+  /// The value of `key` is an array (not a bare number, not a table).
+  [[nodiscard]] bool is_array(std::string_view key) const;
+  /// The value of `key` was given as a table (ParamSpec::or_table); read it with sub(key).
+  [[nodiscard]] bool is_table(std::string_view key) const;
   /// Nested table (a component's parameters, or a sub-table such as `left`).
   [[nodiscard]] Params sub(std::string_view key) const;
   /// For a component value: the component name (its `type`).

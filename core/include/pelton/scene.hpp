@@ -44,6 +44,8 @@ class Scene {
   [[nodiscard]] Params domain(std::string_view name) const;
   [[nodiscard]] bool has_coupling() const;
   [[nodiscard]] Params coupling() const { return root_.sub("coupling"); }
+  /// The validated [output] table (every key with its default when the scene has none).
+  [[nodiscard]] Params output() const { return root_.sub("output"); }
 
   [[nodiscard]] int dim() const { return context_.dim; }
   /// Shared context (eos, bounds, boundaries, initial state); `create` and
