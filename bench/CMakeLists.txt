@@ -14,8 +14,6 @@ foreach(b IN LISTS PELTON_BENCHMARKS)
   pelton_target_warnings(${b})
   add_dependencies(${b} pelton_all_plugins)
 endforeach()
-# The neighbour-search benchmark uses the SPH-ALE solver's header-only NeighbourSearch.
-target_include_directories(bench_solvers PRIVATE "${CMAKE_SOURCE_DIR}/plugins/solvers/sph_ale")
 
 add_custom_target(bench_smoke
   COMMAND bench_dispatch --benchmark_min_time=0.01 "--benchmark_filter=/n:1000$"

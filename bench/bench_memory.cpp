@@ -6,6 +6,11 @@
 // (growth at N - growth at 1000) / (N - 1000), which removes what does not scale with N
 // (plugin libraries mapped in, the scene). The raw peak RSS of the child is shown too.
 //
+// memory/fv-2d, memory/fv-3d: the FV shock tube as a 2D strip [0, 1] x [0, 0.1] and a 3D bar
+// [0, 1] x [0, 0.1]^2 (cells = N along x, square cells: N^2 / 10 and N^3 / 100 cells), and
+// memory/fv-2d-run, memory/fv-3d-run their whole runs; the per-cell figure divides by the
+// cells actually made.
+//
 // memory/*-run measure a whole `pelton run` instead: Simulation::run to an end time of
 // about ten steps, writing final.csv, summary.json and (at the end) nothing else, into a
 // temporary folder. Its peak is what a user's run needs; `over_stepping` is its ratio to
@@ -32,6 +37,7 @@ namespace {
 struct Usage {
   double start_rss = 0;  ///< bytes, when the child began
   double peak_rss = 0;   ///< bytes
+  double points = 0;     ///< particles or cells of the run
   bool ok = false;
 };
 
@@ -45,21 +51,26 @@ double status_kib(const char* field) {
 }
 
 /// A whole run of the scene (about ten steps, then its outputs) in `dir`.
-void whole_run(const std::string& scene, const std::string& key, std::int64_t n, const std::filesystem::path& dir) {
+double whole_run(const std::string& scene, const std::string& key, std::int64_t n, const std::filesystem::path& dir,
+                 std::vector<pelton::Override> extra) {
   // dt ~ cfl h / c ~ 5e-4 / n s for the 1 m tubes: 4e-3 / n is about ten steps.
   const std::string end_time = fmt::format("{:.6g}", 4e-3 / static_cast<double>(n));
-  auto sc = pelton::bench::load_scene(scene, {{key, std::to_string(n)}, {"run.end_time", end_time}});
+  extra.push_back({key, std::to_string(n)});
+  extra.push_back({"run.end_time", end_time});
+  auto sc = pelton::bench::load_scene(scene, extra);
   pelton::Simulation sim(*sc, pelton::bench::registry());
   pelton::RunOptions opt;
   opt.output_dir = dir;
   opt.progress = false;
   const pelton::RunResult r = sim.run(opt);
   if (r.exit_code != 0) throw std::runtime_error(fmt::format("whole run exited {}", r.exit_code));
+  return static_cast<double>(r.points);
 }
 
 /// Runs the scene with `n` points in a child process and returns its memory use: three
 /// steps (the stepping level) or, with `run`, a whole run with its outputs.
-Usage measure(const std::string& scene, const std::string& key, std::int64_t n, bool run = false) {
+Usage measure(const std::string& scene, const std::string& key, std::int64_t n, bool run = false,
+              const std::vector<pelton::Override>& extra = {}) {
   int fd[2];
   if (pipe(fd) != 0) return {};
   std::fflush(stdout);
@@ -74,13 +85,16 @@ Usage measure(const std::string& scene, const std::string& key, std::int64_t n, 
       if (run) {
         const auto dir = std::filesystem::temp_directory_path() /
                          fmt::format("pelton_bench_memory_{}_{}", static_cast<long>(getpid()), n);
-        whole_run(scene, key, n, dir);
+        u.points = whole_run(scene, key, n, dir, extra);
         u.peak_rss = pelton::bench::peak_rss_bytes();
         std::filesystem::remove_all(dir);
       } else {
-        pelton::bench::Stepper s(scene, {{key, std::to_string(n)}});
+        std::vector<pelton::Override> ov = extra;
+        ov.push_back({key, std::to_string(n)});
+        pelton::bench::Stepper s(scene, ov);
         for (int k = 0; k < 3; ++k) s.step();
         u.peak_rss = pelton::bench::peak_rss_bytes();
+        u.points = static_cast<double>(s.points());
       }
       u.ok = true;
     } catch (const std::exception& e) {
@@ -99,32 +113,38 @@ Usage measure(const std::string& scene, const std::string& key, std::int64_t n, 
   return u;
 }
 
-/// Marginal bytes per point between the 1000-point run and `u`.
-double per_point(const Usage& u, const Usage& small, std::int64_t n) {
-  return ((u.peak_rss - u.start_rss) - (small.peak_rss - small.start_rss)) / static_cast<double>(n - 1000);
+/// Marginal bytes per point between the small run and `u`.
+double per_point(const Usage& u, const Usage& small) {
+  return ((u.peak_rss - u.start_rss) - (small.peak_rss - small.start_rss)) / (u.points - small.points);
 }
 
-void memory_benchmark(benchmark::State& state, const std::string& scene, const std::string& key, bool run) {
+/// `extra`: overrides of the scene (2D/3D boxes); `small_n`: the count of the small run (about
+/// 1000 points).
+void memory_benchmark(benchmark::State& state, const std::string& scene, const std::string& key, bool run,
+                      const std::vector<pelton::Override>& extra = {}, std::int64_t small_n = 1000) {
   const std::int64_t n = state.range(0);
-  static std::map<std::pair<std::string, bool>, Usage> small;  // the 1000-point run of each scene and mode
+  std::string layout = scene;
+  for (const auto& o : extra) layout += ";" + o.key + "=" + o.value;
+  static std::map<std::pair<std::string, bool>, Usage> small;  // the small run of each layout and mode
   for (bool mode : {false, run})
-    if (!small.count({scene, mode})) small[{scene, mode}] = measure(scene, key, 1000, mode);
+    if (!small.count({layout, mode})) small[{layout, mode}] = measure(scene, key, small_n, mode, extra);
   Usage u;
-  for (auto _ : state) u = measure(scene, key, n, run);
-  const Usage& s = small[{scene, run}];
+  for (auto _ : state) u = measure(scene, key, n, run, extra);
+  const Usage& s = small[{layout, run}];
   if (!u.ok || !s.ok) {
     state.SkipWithError("child run failed");
     return;
   }
-  state.counters["bytes_per_point"] = per_point(u, s, n);
-  state.counters["bytes_per_point_raw"] = (u.peak_rss - u.start_rss) / static_cast<double>(n);
+  state.counters["bytes_per_point"] = per_point(u, s);
+  state.counters["bytes_per_point_raw"] = (u.peak_rss - u.start_rss) / u.points;
   state.counters["peak_rss_MiB"] = u.peak_rss / (1024.0 * 1024.0);
+  state.counters["points"] = u.points;
   if (run) {
     // The stepping level of the same size, measured in this benchmark so that the ratio
     // compares two numbers of one run of the program.
-    const Usage st = measure(scene, key, n, false);
-    const Usage& st_small = small[{scene, false}];
-    if (st.ok && st_small.ok) state.counters["over_stepping"] = per_point(u, s, n) / per_point(st, st_small, n);
+    const Usage st = measure(scene, key, n, false, extra);
+    const Usage& st_small = small[{layout, false}];
+    if (st.ok && st_small.ok) state.counters["over_stepping"] = per_point(u, s) / per_point(st, st_small);
   }
 }
 
@@ -140,6 +160,21 @@ void register_all() {
         memory_benchmark(st, "shock_tube_fv.toml", "domains.fv.cells", run);
       })->Arg(n)->ArgName("cells")->Iterations(1)->Unit(benchmark::kMillisecond);
     }
+  }
+  // FV blocks: cells along x (1e5 and 1e6 cells in all), small runs of about 1000 cells.
+  const std::vector<pelton::Override> strip = {
+      {"run.dimension", "2"}, {"geometry.lower", "[0, 0]"}, {"geometry.upper", "[1, 0.1]"}};
+  const std::vector<pelton::Override> bar = {
+      {"run.dimension", "3"}, {"geometry.lower", "[0, 0, 0]"}, {"geometry.upper", "[1, 0.1, 0.1]"}};
+  for (bool run : {false, true}) {
+    for (std::int64_t n : {1000, 3162})
+      benchmark::RegisterBenchmark(run ? "memory/fv-2d-run" : "memory/fv-2d", [strip, run](benchmark::State& st) {
+        memory_benchmark(st, "shock_tube_fv.toml", "domains.fv.cells", run, strip, 100);
+      })->Arg(n)->ArgName("cells_x")->Iterations(1)->Unit(benchmark::kMillisecond);
+    for (std::int64_t n : {215, 464})
+      benchmark::RegisterBenchmark(run ? "memory/fv-3d-run" : "memory/fv-3d", [bar, run](benchmark::State& st) {
+        memory_benchmark(st, "shock_tube_fv.toml", "domains.fv.cells", run, bar, 46);
+      })->Arg(n)->ArgName("cells_x")->Iterations(1)->Unit(benchmark::kMillisecond);
   }
 }
 

@@ -12,10 +12,13 @@
 //   sph/rhs       Domain::rhs() alone at fixed geometry: gradients, reconstruction, the
 //                 batched Riemann call and the flux scatter over every pair: pair
 //                 evaluations/s (pairs counted here from the particle positions)
+//   sph/rhs-2d, sph/rhs-3d   the same on the shock tube as a 2D / 3D box (sph_box())
 //   sph/geometry  Domain::state_changed(): primitives, ghosts, cell-list neighbour search,
 //                 kernel evaluation, renormalisation matrices
-//   neighbours/search-1d   the solver's NeighbourSearch<1> alone on a jittered lattice
+//   neighbours/search-1d   the core's pair search (layer::PairSearch<1>) on a jittered lattice
 //   fv/step, fv/rhs        the same for finite volumes: cell-steps/s
+//   fv/step-2d, fv/step-3d, fv/rhs-2d, fv/rhs-3d   the FV shock tube as a 2D / 3D block
+//                 (fv_box(): 1e5 and 1e6 cells, walls on the other faces): cell-steps/s
 //   */step-omp    the 1e5 step with omp_set_num_threads(1) and (2), wall time
 //   sph/rhs-omp, sph/geometry-omp   the two parts of that step on 1 and 2 threads
 //   coupled/run   Simulation::run of the coupled scene: time per step, coupling fraction
@@ -26,13 +29,15 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <array>
+#include <cmath>
 #include <cstdio>
 #include <random>
 #include <string>
 #include <vector>
 
 #include "bench_support.hpp"
-#include "neighbours.hpp"
+#include "pelton/layer/cell_grid.hpp"
 
 namespace {
 
@@ -46,6 +51,26 @@ constexpr const char* fv_scene = "shock_tube_fv.toml";
 
 std::vector<Override> sph_size(std::int64_t n) { return {{"domains.sph.particles", std::to_string(n)}}; }
 std::vector<Override> fv_size(std::int64_t n) { return {{"domains.fv.cells", std::to_string(n)}}; }
+/// The FV shock tube as a block of about n cells (1e5 or 1e6): 2D 1000 x 100 on [0, 1] x
+/// [0, 0.1] or 1000 x 1000 on [0, 1]^2; 3D 100 x 32 x 32 on [0, 1] x [0, 0.32]^2 or 100^3 on
+/// [0, 1]^3 (cells along x; square cells).
+std::vector<Override> fv_box(int dim, std::int64_t n) {
+  const bool big = n >= 1000000;
+  if (dim == 2)
+    return {{"run.dimension", "2"}, {"geometry.lower", "[0, 0]"}, {"geometry.upper", big ? "[1, 1]" : "[1, 0.1]"},
+            {"domains.fv.cells", "1000"}};
+  return {{"run.dimension", "3"}, {"geometry.lower", "[0, 0, 0]"},
+          {"geometry.upper", big ? "[1, 1, 1]" : "[1, 0.32, 0.32]"}, {"domains.fv.cells", "100"}};
+}
+/// The SPH shock tube as a box: 2D [0, 1] x [0, 0.1] with 1000 x 100 particles, 3D
+/// [0, 1] x [0, 0.05]^2 with 300 x 15 x 15.
+std::vector<Override> sph_box(int dim) {
+  if (dim == 2)
+    return {{"run.dimension", "2"}, {"geometry.lower", "[0, 0]"}, {"geometry.upper", "[1, 0.1]"},
+            {"domains.sph.particles", "1000"}};
+  return {{"run.dimension", "3"}, {"geometry.lower", "[0, 0, 0]"}, {"geometry.upper", "[1, 0.05, 0.05]"},
+          {"domains.sph.particles", "300"}};
+}
 
 /// Interacting pairs of a 1D particle domain, as the solver forms them: real-real pairs
 /// closer than the kernel support, plus real-ghost pairs with the mirror images of the
@@ -82,6 +107,89 @@ std::size_t count_pairs_1d(pelton::Domain& d, const pelton::Scene& scene) {
   return pairs;
 }
 
+/// Interacting pairs of a particle domain in any dimension, as the solver forms them:
+/// pairs closer than the support with at least one real particle, the images being the
+/// mirror images across every non-periodic face of the points (real, or images of an
+/// earlier axis) within one support of it; periodic axes by the minimum image. A plain
+/// cell list of its own, so that the count does not depend on the code measured.
+std::size_t count_pairs(pelton::Domain& d, const pelton::Scene& scene) {
+  auto* pc = d.particle_coupling();
+  if (!pc) return 0;
+  const int dim = scene.dim();
+  const auto sd = static_cast<std::size_t>(dim);
+  const auto& ctx = scene.context();
+  const Real radius = pc->kernel().support() * pc->smoothing_lengths()[0];
+  const auto pos = pc->positions();
+  const std::size_t n = pc->count();
+  std::vector<std::array<Real, 3>> x(n, {0, 0, 0});
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t a = 0; a < sd; ++a) x[i][a] = pos[i * sd + a];
+  std::array<bool, 3> periodic{false, false, false};
+  for (std::size_t a = 0; a < sd; ++a) {
+    periodic[a] = ctx.boundaries[2 * a].type == pelton::BoundaryType::periodic;
+    if (periodic[a]) continue;
+    const std::size_t before = x.size();
+    for (int side = 0; side < 2; ++side) {
+      const Real plane = side ? ctx.bounds.upper[a] : ctx.bounds.lower[a];
+      for (std::size_t p = 0; p < before; ++p) {
+        const Real dist = side ? plane - x[p][a] : x[p][a] - plane;
+        if (dist < 0 || dist >= radius) continue;
+        std::array<Real, 3> g = x[p];
+        g[a] = 2.0 * plane - g[a];
+        x.push_back(g);
+      }
+    }
+  }
+  std::array<Real, 3> lo{0, 0, 0}, len{1, 1, 1};
+  std::array<long, 3> cells{1, 1, 1};
+  for (std::size_t a = 0; a < sd; ++a) {
+    Real mn = ctx.bounds.lower[a], mx = ctx.bounds.upper[a];
+    for (const auto& p : x) mn = std::min(mn, p[a]), mx = std::max(mx, p[a]);
+    lo[a] = periodic[a] ? ctx.bounds.lower[a] : mn;
+    len[a] = periodic[a] ? ctx.bounds.upper[a] - ctx.bounds.lower[a] : mx - mn;
+    cells[a] = std::max<long>(1, static_cast<long>(std::floor(len[a] / radius)));
+  }
+  const auto cell_of = [&](const std::array<Real, 3>& p, std::size_t a) {
+    return std::clamp<long>(static_cast<long>(std::floor((p[a] - lo[a]) / len[a] * static_cast<Real>(cells[a]))), 0,
+                            cells[a] - 1);
+  };
+  std::vector<std::vector<std::size_t>> grid(static_cast<std::size_t>(cells[0] * cells[1] * cells[2]));
+  const auto flat = [&](long c0, long c1, long c2) { return static_cast<std::size_t>(c0 + cells[0] * (c1 + cells[1] * c2)); };
+  for (std::size_t p = 0; p < x.size(); ++p)
+    grid[flat(cell_of(x[p], 0), dim > 1 ? cell_of(x[p], 1) : 0, dim > 2 ? cell_of(x[p], 2) : 0)].push_back(p);
+  std::size_t pairs = 0;
+  std::vector<std::size_t> seen;
+  for (std::size_t p = 0; p < n; ++p) {
+    std::array<long, 3> c{cell_of(x[p], 0), dim > 1 ? cell_of(x[p], 1) : 0, dim > 2 ? cell_of(x[p], 2) : 0};
+    seen.clear();
+    for (long o2 = dim > 2 ? -1 : 0; o2 <= (dim > 2 ? 1 : 0); ++o2)
+      for (long o1 = dim > 1 ? -1 : 0; o1 <= (dim > 1 ? 1 : 0); ++o1)
+        for (long o0 = -1; o0 <= 1; ++o0) {
+          std::array<long, 3> q{c[0] + o0, c[1] + o1, c[2] + o2};
+          bool inside = true;
+          for (std::size_t a = 0; a < 3; ++a) {
+            if (periodic[a]) q[a] = (q[a] + cells[a]) % cells[a];
+            else if (q[a] < 0 || q[a] >= cells[a]) inside = false;
+          }
+          if (!inside) continue;
+          const std::size_t k = flat(q[0], q[1], q[2]);
+          if (std::find(seen.begin(), seen.end(), k) != seen.end()) continue;  // short periodic axes
+          seen.push_back(k);
+          for (std::size_t b : grid[k]) {
+            if (b <= p) continue;
+            Real r2 = 0;
+            for (std::size_t a = 0; a < sd; ++a) {
+              Real e = x[b][a] - x[p][a];
+              if (periodic[a]) e -= len[a] * std::round(e / len[a]);
+              r2 += e * e;
+            }
+            if (r2 > 0 && r2 < radius * radius) ++pairs;
+          }
+        }
+  }
+  return pairs;
+}
+
 void rate(benchmark::State& state, const char* name, double per_iteration) {
   state.counters[name] =
       benchmark::Counter(per_iteration * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
@@ -109,12 +217,14 @@ void step_benchmark(benchmark::State& state, const char* scene, std::vector<Over
   });
 }
 
-void sph_rhs_benchmark(benchmark::State& state, std::int64_t n, int threads = 1) {
+void sph_rhs_benchmark(benchmark::State& state, std::int64_t n, int threads = 1, std::vector<Override> ov = {}) {
   omp_set_num_threads(threads);
   guarded(state, [&] {
-    Stepper& s = cached_stepper(sph_scene, sph_size(n));
+    const bool box = !ov.empty();
+    if (!box) ov = sph_size(n);
+    Stepper& s = cached_stepper(sph_scene, ov);
     pelton::Domain& d = s.domain();
-    const std::size_t pairs = count_pairs_1d(d, s.scene());
+    const std::size_t pairs = box ? count_pairs(d, s.scene()) : count_pairs_1d(d, s.scene());
     std::vector<Real> dudt(d.state().size());
     d.state_changed(s.time());    // the geometry cuts the particles into one slice per thread
     (void)d.rhs(s.time(), dudt);  // warm-up: first touch of dudt and the work arrays
@@ -146,10 +256,10 @@ void sph_geometry_benchmark(benchmark::State& state, std::int64_t n, int threads
   omp_set_num_threads(1);
 }
 
-void fv_rhs_benchmark(benchmark::State& state, std::int64_t n) {
+void fv_rhs_benchmark(benchmark::State& state, std::int64_t n, int dim = 1) {
   omp_set_num_threads(1);
   guarded(state, [&] {
-    Stepper& s = cached_stepper(fv_scene, fv_size(n));
+    Stepper& s = cached_stepper(fv_scene, dim == 1 ? fv_size(n) : fv_box(dim, n));
     pelton::Domain& d = s.domain();
     std::vector<Real> dudt(d.state().size());
     (void)d.rhs(s.time(), dudt);  // warm-up: first touch of dudt and the work arrays
@@ -158,11 +268,14 @@ void fv_rhs_benchmark(benchmark::State& state, std::int64_t n) {
       benchmark::DoNotOptimize(f);
       benchmark::ClobberMemory();
     }
-    rate(state, "faces/s", static_cast<double>(d.points() + 1));
+    if (dim == 1) rate(state, "faces/s", static_cast<double>(d.points() + 1));
+    rate(state, "cells/s", static_cast<double>(d.points()));
+    state.counters["points"] = static_cast<double>(d.points());
   });
 }
 
-/// NeighbourSearch<1> of the SPH-ALE solver on n points of a lattice with 10 % jitter,
+/// The core's pair search (layer::PairSearch<1>, under SPH-ALE's Verlet list) on n points
+/// of a lattice with 10 % jitter,
 /// radius 2 h at h/dx = 1.97 (the scene's Wendland C2 support).
 void neighbour_benchmark(benchmark::State& state) {
   const auto n = static_cast<std::size_t>(state.range(0));
@@ -171,8 +284,8 @@ void neighbour_benchmark(benchmark::State& state) {
   std::uniform_real_distribution<Real> jitter(-0.1 * dx, 0.1 * dx);
   std::vector<Real> x(n);
   for (std::size_t i = 0; i < n; ++i) x[i] = (static_cast<Real>(i) + 0.5) * dx + jitter(gen);
-  pelton::sph::NeighbourSearch<1> search({false}, {0.0}, {1.0});
-  pelton::sph::PairList<1> pairs;
+  pelton::layer::PairSearch<1> search({false}, {0.0}, {1.0});
+  pelton::layer::PairList<1> pairs;
   const Real radius = 2.0 * 1.97 * dx;
   search.build(x.data(), n, n, radius, pairs);  // warm-up: the pair list keeps its capacity
   for (auto _ : state) {
@@ -250,6 +363,13 @@ void register_all() {
       })->Args({n, 1})->Args({n, 2})->ArgNames({"particles", "threads"})->UseRealTime()->Unit(kMillisecond);
     }
   }
+  // The shock tube as a 2D / 3D box (walls on the other faces): 1e5 / 6.75e4 particles.
+  benchmark::RegisterBenchmark("sph/rhs-2d", [](benchmark::State& st) {
+    sph_rhs_benchmark(st, 0, 1, sph_box(2));
+  })->Arg(100000)->ArgName("particles")->Unit(kMillisecond);
+  benchmark::RegisterBenchmark("sph/rhs-3d", [](benchmark::State& st) {
+    sph_rhs_benchmark(st, 0, 1, sph_box(3));
+  })->Arg(67500)->ArgName("particles")->Unit(kMillisecond);
   benchmark::RegisterBenchmark("neighbours/search-1d", neighbour_benchmark)
       ->Arg(10000)->Arg(100000)->Arg(1000000)->ArgName("points")->Unit(kMillisecond);
   for (auto n : sizes) {
@@ -263,6 +383,17 @@ void register_all() {
         omp_step_benchmark(st, fv_scene, fv_size(n), "cells");
       })->Args({n, 1})->Args({n, 2})->ArgNames({"cells", "threads"})->UseRealTime()->Unit(kMillisecond);
   }
+  // The FV shock tube as a 2D / 3D block.
+  for (int dim : {2, 3})
+    for (std::int64_t n : {std::int64_t{100000}, std::int64_t{1000000}}) {
+      const std::string suffix = fmt::format("-{}d", dim);
+      benchmark::RegisterBenchmark(("fv/step" + suffix).c_str(), [dim, n](benchmark::State& st) {
+        step_benchmark(st, fv_scene, fv_box(dim, n), "cell_steps/s");
+      })->Arg(n)->ArgName("cells")->Unit(kMillisecond);
+      benchmark::RegisterBenchmark(("fv/rhs" + suffix).c_str(), [dim, n](benchmark::State& st) {
+        fv_rhs_benchmark(st, n, dim);
+      })->Arg(n)->ArgName("cells")->Unit(kMillisecond);
+    }
   benchmark::RegisterBenchmark("coupled/run", coupled_benchmark)
       ->Iterations(5)->UseManualTime()->Unit(kMillisecond);
 }
@@ -283,8 +414,15 @@ void summary(const pelton::bench::CollectingReporter& rep) {
   };
   target("SPH-ALE particle-steps/s at 1e5", "sph/step/particles:100000", "particle_steps/s", 2e6);
   target("SPH-ALE pair evaluations/s at 1e5", "sph/rhs/particles:100000", "pair_evals/s", 5e7);
+  target("SPH-ALE pair evaluations/s, 2D 1e5", "sph/rhs-2d/particles:100000", "pair_evals/s", 5e7);
+  target("SPH-ALE pair evaluations/s, 3D 6.75e4", "sph/rhs-3d/particles:67500", "pair_evals/s", 5e7);
   target("FV cell-steps/s at 1e5 (MUSCL minmod)", "fv/step/cells:100000", "cell_steps/s", 2e7);
   target("FV cell-steps/s at 1e6 (MUSCL minmod)", "fv/step/cells:1000000", "cell_steps/s", 2e7);
+  target("FV cell-steps/s, 2D 1e5 (1000 x 100)", "fv/step-2d/cells:100000", "cell_steps/s", 1e7);
+  target("FV cell-steps/s, 2D 1e6 (1000 x 1000)", "fv/step-2d/cells:1000000", "cell_steps/s", 1e7);
+  // 3D: no target of its own; against the 2D one (three sweeps instead of two).
+  target("FV cell-steps/s, 3D 1e5 (100 x 32 x 32)", "fv/step-3d/cells:100000", "cell_steps/s", 1e7);
+  target("FV cell-steps/s, 3D 1e6 (100^3)", "fv/step-3d/cells:1000000", "cell_steps/s", 1e7);
 
   auto scaling = [&](const char* what, const char* family, const char* arg, const char* c) {
     const auto* small = rep.find(fmt::format("{}/{}:10000", family, arg));

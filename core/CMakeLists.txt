@@ -2,6 +2,7 @@
 # integration, coupling manager, run loop, output. Shared, so that the host and every
 # plugin use one spdlog registry and one copy of the core's state.
 file(GLOB PELTON_CORE_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp")
+list(APPEND PELTON_CORE_SOURCES "${CMAKE_CURRENT_SOURCE_DIR}/src/layer/cartesian_block.cpp")
 add_library(pelton_core SHARED ${PELTON_CORE_SOURCES})
 add_library(Pelton::core ALIAS pelton_core)
 target_include_directories(pelton_core PUBLIC

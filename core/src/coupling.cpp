@@ -156,6 +156,7 @@ struct CouplingManager::Impl {
 
   CouplingStats stats;
   std::size_t max_fv_steps = std::numeric_limits<std::size_t>::max();
+  std::shared_ptr<Communicator> comm = serial_communicator();  ///< reductions over ranks
 
   [[nodiscard]] bool geometry_current() const {
     if (!have_geometry || !particles) return false;
@@ -367,6 +368,7 @@ struct CouplingManager::Impl {
     if (!meshes.empty()) {
       Real dt_fv = std::numeric_limits<Real>::infinity();
       for (auto* d : mesh_domains) dt_fv = std::min(dt_fv, d->stable_dt(cfl));
+      dt_fv = comm->min(dt_fv);
       if (!(dt_fv > 0) || !std::isfinite(dt_fv)) {
         StepFailure f;
         f.domain = mesh_names.front();
@@ -422,6 +424,7 @@ CouplingManager::CouplingManager(const Params& coupling,
   auto& I = *impl_;
   std::vector<Diagnostic> diags;
   I.dim = ctx.dim;
+  if (ctx.comm) I.comm = ctx.comm;
   I.geometry = make_geometry(ctx.dim);
   if (!I.geometry) coupling.fail({}, fmt::format("coupling: dimension {} is not supported (1, 2 or 3)", ctx.dim));
 
@@ -530,7 +533,7 @@ Real CouplingManager::stable_dt(Real cfl) const {
                          ? I.all_domains
                          : I.particle_domains;
   for (auto* d : list) dt = std::min(dt, d->stable_dt(cfl));
-  return dt;
+  return I.comm->min(dt);  // over ranks: exact
 }
 
 std::optional<StepFailure> CouplingManager::advance(Integrator& integrator, Real t, Real dt, Real cfl) {
@@ -562,7 +565,7 @@ Totals CouplingManager::totals() const {
     tot.mass += t.mass;
     for (std::size_t d = 0; d < 3; ++d) tot.momentum[d] += t.momentum[d];
   }
-  return tot;
+  return sum_over_ranks(*I.comm, tot);
 }
 
 Samples CouplingManager::samples(const std::string& domain) const {
@@ -576,6 +579,7 @@ Samples CouplingManager::samples(const std::string& domain) const {
           "coupling: samples of particle domain '{}' have {} points ({} weights) but it has {} "
           "particles",
           domain, s.size(), s.weight.size(), c.w_bar.size()));
+    s.volume = std::move(s.weight);  // the particles' own volumes, for output
     s.weight = c.w_bar;
     return s;
   }

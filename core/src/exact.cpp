@@ -1,10 +1,15 @@
 // Exact reference solutions (docs/theory.md §4.3 and §9).
 #include "pelton/exact.hpp"
 
+#include <boost/math/quadrature/gauss.hpp>
+#include <boost/math/special_functions/bessel.hpp>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <mutex>
 #include <numbers>
+#include <stdexcept>
 
 namespace pelton {
 
@@ -257,6 +262,245 @@ RiemannState PeriodicSimpleWave::sample(Real x, Real t) const {
     }
   }
   return {eos_.density_from_sound_speed(sound(u)), u};
+}
+
+// ---- acoustic pulse -----------------------------------------------------------------------
+
+// docs/theory.md §9.5. Dimensionless: r and tau in widths, P in units of the amplitude A,
+// U in units of A / (rho0 c0).
+namespace {
+
+/// sinh(a) / a, 1 at a = 0.
+Real sinhc(Real a) { return a == 0.0 ? 1.0 : std::sinh(a) / a; }
+
+/// (sinh a - a cosh a) / a^3 = -sum_{n >= 1} 2n a^(2n-2) / (2n+1)!, for |a| < 1 (13 terms
+/// reach the round-off of the sum).
+Real sinh_minus_a_cosh_over_a3(Real a) {
+  const Real a2 = a * a;
+  Real term = 1.0 / 6.0;  // a^(2n-2) / (2n+1)! at n = 1
+  Real sum = 0.0;
+  for (int n = 1; n <= 13; ++n) {
+    sum -= 2.0 * n * term;
+    term *= a2 / ((2.0 * n + 2.0) * (2.0 * n + 3.0));
+  }
+  return sum;
+}
+
+AcousticPulse::Profile pulse_1d(Real x, Real tau) {
+  // d'Alembert: p = (f(x - tau) + f(x + tau)) / 2, u = (f(x - tau) - f(x + tau)) / 2.
+  const Real em = std::exp(-(x - tau) * (x - tau)), ep = std::exp(-(x + tau) * (x + tau));
+  AcousticPulse::Profile out;
+  out.P = 0.5 * (em + ep);
+  out.U = 0.5 * (em - ep);
+  // em - ep = 2 exp(-(x^2 + tau^2)) sinh(2 x tau): U / x without cancellation near x = 0.
+  const Real a = 2.0 * x * tau;
+  out.U_over_r = std::abs(a) < 1.0 ? 2.0 * tau * std::exp(-(x * x + tau * tau)) * sinhc(a)
+                                   : out.U / x;
+  return out;
+}
+
+AcousticPulse::Profile pulse_3d(Real r, Real s) {
+  // r p = (g(r - s) + g(r + s)) / 2 with g(x) = x exp(-x^2) (odd), and the radial velocity
+  // from rho0 u_t = -p_r (docs/theory.md §9.5):
+  //   P = (S - (s/r) D) / 2,   U = (D - (s/r) S + D / (2 r^2)) / 2,
+  //   S = E- + E+, D = E- - E+, E-+ = exp(-(r -+ s)^2).
+  // Near r = 0 (a = 2 r s < 1) D = 2 e sinh a and D - a S = 2 e a^3 T(a), e = exp(-(r^2 +
+  // s^2)), so that nothing is divided by a small r.
+  const Real em = std::exp(-(r - s) * (r - s)), ep = std::exp(-(r + s) * (r + s));
+  const Real S = em + ep;
+  const Real a = 2.0 * r * s;
+  AcousticPulse::Profile out;
+  if (a < 1.0) {
+    const Real e = std::exp(-(r * r + s * s));
+    const Real D_over_r = 4.0 * e * s * sinhc(a);
+    const Real T = sinh_minus_a_cosh_over_a3(a);
+    out.P = 0.5 * (S - s * D_over_r);
+    out.U_over_r = 0.5 * (D_over_r + 8.0 * e * s * s * s * T);
+    out.U = out.U_over_r * r;
+  } else {
+    const Real D = em - ep;
+    out.P = 0.5 * (S - s / r * D);
+    out.U = 0.5 * (D - s / r * S + D / (2.0 * r * r));
+    out.U_over_r = out.U / r;
+  }
+  return out;
+}
+
+AcousticPulse::Profile pulse_2d(Real r, Real tau) {
+  // P = 2 int exp(-q^2) J0(2qr) cos(2q tau) q dq, U = 2 int exp(-q^2) J1(2qr) sin(2q tau) q dq
+  // on [0, 7] (exp(-49) = 5e-22: the rest is below the round-off of the sum), in panels of
+  // at most 0.5 and at most 4 / (r + tau), 20 Gauss-Legendre nodes each: the integrand's
+  // fastest oscillation is 2 (r + tau) in q, so a panel holds at most 1.3 of its periods,
+  // which 20 nodes integrate to round-off (tests/riemann/acoustic_pulse_test.cpp measures
+  // 1e-16 A against 30-digit values).
+  using GL = boost::math::quadrature::gauss<Real, 20>;
+  using Policy = boost::math::policies::policy<boost::math::policies::promote_double<false>>;
+  static constexpr Real q_max = 7.0;
+  const Real reach = r + tau;
+  const Real h_max = reach > 8.0 ? 4.0 / reach : 0.5;
+  const auto panels = static_cast<int>(std::ceil(q_max / h_max));
+  const Real h = q_max / panels;
+  const auto& nodes = GL::abscissa();
+  const auto& weights = GL::weights();
+  Real P = 0, U = 0, U_r = 0;
+  for (int i = 0; i < panels; ++i) {
+    const Real mid = (i + 0.5) * h;
+    Real p_panel = 0, u_panel = 0, ur_panel = 0;
+    for (std::size_t k = 0; k < nodes.size(); ++k) {
+      for (const Real side : {-1.0, 1.0}) {
+        const Real q = mid + side * 0.5 * h * nodes[k];
+        const Real f = weights[k] * std::exp(-q * q) * q;
+        const Real z = 2.0 * q * r;
+        const Real j0 = boost::math::cyl_bessel_j(0, z, Policy());
+        const Real j1 = boost::math::cyl_bessel_j(1, z, Policy());
+        const Real j1_over_r = z == 0.0 ? q : 2.0 * q * (j1 / z);  // J1(z) / r, J1(z)/z -> 1/2
+        const Real c = std::cos(2.0 * q * tau), s = std::sin(2.0 * q * tau);
+        p_panel += f * j0 * c;
+        u_panel += f * j1 * s;
+        ur_panel += f * j1_over_r * s;
+      }
+    }
+    P += p_panel;
+    U += u_panel;
+    U_r += ur_panel;
+  }
+  // 2 x (h / 2) from the integrand's factor and the panel's Jacobian.
+  return {h * P, h * U, h * U_r};
+}
+
+}  // namespace
+
+AcousticPulse::Profile AcousticPulse::profile(int dim, Real r, Real tau) {
+  tau = std::max<Real>(tau, 0.0);
+  switch (dim) {
+    case 1: return pulse_1d(r, tau);
+    case 2: return pulse_2d(std::abs(r), tau);
+    case 3: return pulse_3d(std::abs(r), tau);
+    default: throw std::invalid_argument("AcousticPulse: dimension must be 1, 2 or 3");
+  }
+}
+
+// ---- the 2D table -----------------------------------------------------------------------
+
+namespace {
+/// Chebyshev points of the first kind on [0, r_max] and the coefficients of the interpolant.
+Real chebyshev_node(std::size_t j, std::size_t n) {
+  return std::cos(std::numbers::pi * (static_cast<Real>(j) + 0.5) / static_cast<Real>(n));
+}
+std::vector<Real> chebyshev_coefficients(const std::vector<Real>& f) {
+  const std::size_t n = f.size();
+  std::vector<Real> c(n, 0.0);
+  for (std::size_t k = 0; k < n; ++k) {
+    Real sum = 0;
+    for (std::size_t j = 0; j < n; ++j)
+      sum += f[j] * std::cos(std::numbers::pi * static_cast<Real>(k) * (static_cast<Real>(j) + 0.5) /
+                             static_cast<Real>(n));
+    c[k] = (k == 0 ? 1.0 : 2.0) * sum / static_cast<Real>(n);
+  }
+  return c;
+}
+Real clenshaw(const std::vector<Real>& c, Real y) {
+  Real b1 = 0, b2 = 0;
+  for (std::size_t k = c.size() - 1; k > 0; --k) {
+    const Real b = 2.0 * y * b1 - b2 + c[k];
+    b2 = b1;
+    b1 = b;
+  }
+  return y * b1 - b2 + c[0];
+}
+}  // namespace
+
+AcousticPulse::Table::Table(Real tau, Real r_max) : tau_(std::max<Real>(tau, 0.0)), r_max_(std::max<Real>(r_max, 1e-3)) {
+  const auto n = static_cast<std::size_t>(std::ceil(7.0 * r_max_)) + 31;
+  std::vector<Real> P(n), U(n), Ur(n);
+  for (std::size_t j = 0; j < n; ++j) {
+    const Real r = 0.5 * r_max_ * (1.0 + chebyshev_node(j, n));
+    const Profile pr = pulse_2d(r, tau_);
+    P[j] = pr.P;
+    U[j] = pr.U;
+    Ur[j] = pr.U_over_r;
+  }
+  P_ = chebyshev_coefficients(P);
+  U_ = chebyshev_coefficients(U);
+  U_over_r_ = chebyshev_coefficients(Ur);
+}
+
+AcousticPulse::Profile AcousticPulse::Table::operator()(Real r) const {
+  r = std::abs(r);
+  if (r > r_max_) return pulse_2d(r, tau_);
+  const Real y = 2.0 * r / r_max_ - 1.0;
+  return {clenshaw(P_, y), clenshaw(U_, y), clenshaw(U_over_r_, y)};
+}
+
+struct AcousticPulse::Cache {
+  std::mutex mutex;
+  std::shared_ptr<const Table> table;
+};
+
+AcousticPulse::AcousticPulse(const Tait& eos, int dim, Real amplitude, Real width, std::array<Real, 3> center,
+                             Real reach)
+    : eos_(eos), dim_(dim), amplitude_(amplitude), width_(width), reach_(reach), center_(center),
+      cache_(std::make_shared<Cache>()) {
+  if (dim < 1 || dim > 3) throw std::invalid_argument("AcousticPulse: dimension must be 1, 2 or 3");
+}
+
+void AcousticPulse::sample(const Real* x, Real t, Real& p_prime, Real& rho, Real* v) const {
+  const Real c0 = eos_.c0;
+  const Real tau = c0 * std::max<Real>(t, 0.0) / width_;
+  std::array<Real, 3> d{0, 0, 0};
+  Real r2 = 0;
+  for (int k = 0; k < dim_; ++k) {
+    const auto a = static_cast<std::size_t>(k);
+    d[a] = (x[k] - center_[a]) / width_;
+    r2 += d[a] * d[a];
+  }
+  const Real r = dim_ == 1 ? d[0] : std::sqrt(r2);
+  Profile pr;
+  if (dim_ == 2 && reach_ > 0 && r <= reach_ / width_) {
+    std::shared_ptr<const Table> table;
+    {
+      const std::lock_guard<std::mutex> lock(cache_->mutex);
+      if (!cache_->table || cache_->table->tau() != tau) cache_->table = std::make_shared<const Table>(tau, reach_ / width_);
+      table = cache_->table;
+    }
+    pr = (*table)(r);
+  } else {
+    pr = profile(dim_, r, tau);
+  }
+  p_prime = amplitude_ * pr.P;
+  rho = eos_.rho0 + p_prime / (c0 * c0);
+  const Real scale = amplitude_ / (eos_.rho0 * c0);
+  if (dim_ == 1) {
+    v[0] = scale * pr.U;
+  } else {
+    for (int k = 0; k < dim_; ++k) v[k] = scale * pr.U_over_r * d[static_cast<std::size_t>(k)];
+  }
+}
+
+// ---- Taylor-Green vortex ------------------------------------------------------------------
+
+// docs/theory.md §9.6.
+TaylorGreen::TaylorGreen(const Tait& eos, int dim, Real U, Real length, Real rho_base, std::array<Real, 3> lower)
+    : eos_(eos), dim_(dim), U_(U), k_(2.0 * std::numbers::pi / length), rho_base_(rho_base),
+      p_base_(eos.pressure(rho_base)), lower_(lower) {
+  if (dim != 2 && dim != 3) throw std::invalid_argument("TaylorGreen: dimension must be 2 or 3");
+}
+
+void TaylorGreen::sample(const Real* x, Real& p, Real& rho, Real* v) const {
+  const Real X = k_ * (x[0] - lower_[0]), Y = k_ * (x[1] - lower_[1]);
+  const Real q = rho_base_ * U_ * U_;
+  if (dim_ == 2) {
+    v[0] = U_ * std::sin(X) * std::cos(Y);
+    v[1] = -U_ * std::cos(X) * std::sin(Y);
+    p = p_base_ + 0.25 * q * (std::cos(2.0 * X) + std::cos(2.0 * Y));
+  } else {
+    const Real Z = k_ * (x[2] - lower_[2]);
+    v[0] = U_ * std::sin(X) * std::cos(Y) * std::cos(Z);
+    v[1] = -U_ * std::cos(X) * std::sin(Y) * std::cos(Z);
+    v[2] = 0.0;
+    p = p_base_ + q / 16.0 * (std::cos(2.0 * X) + std::cos(2.0 * Y)) * (std::cos(2.0 * Z) + 2.0);
+  }
+  rho = eos_.density(p);
 }
 
 }  // namespace pelton

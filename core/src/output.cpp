@@ -14,6 +14,8 @@
 #include <stdexcept>
 #include <system_error>
 
+#include "pelton/vtk.hpp"
+
 namespace pelton {
 
 void write_file_atomic(const std::filesystem::path& path, std::string_view content) {
@@ -194,6 +196,7 @@ bool is_pelton_output(std::string_view name) {
   if (name == "final.csv" || name == "summary.json" || name == "failed_state.csv" || name == profile_index_name)
     return true;
   if (profile_number(name)) return true;
+  if (vtk::is_vtk_output(name)) return true;
   constexpr std::string_view pre = "checkpoint_", suf = ".ckpt";
   if (name.size() > pre.size() + suf.size() && name.starts_with(pre) && name.ends_with(suf)) {
     for (const char c : name.substr(pre.size(), name.size() - pre.size() - suf.size()))

@@ -58,9 +58,13 @@ std::optional<std::string> check_allocation(std::size_t bytes) {
 // final.csv + failed_state.csv written at the end:
 //   sph-ale 1D 1e6 particles 562 B each (7.9 neighbours), 2D 400 x 100 2024 B (48.8),
 //   3D 60 x 15 x 15 11345 B (256): about 300 + 45 per neighbour;
-//   fv 1D 1e6 cells 334 B each.
+//   fv 1D 1e6 cells 334 B each; the Cartesian-block fv (bench_memory memory/fv-run,
+//   memory/fv-2d-run, memory/fv-3d-run: whole runs with final.csv, marginal per cell) 1D
+//   1e6 cells 178 B, 2D 3162 x 316 171 B, 3D 464 x 46 x 46 232 B (stepping alone 128,
+//   113 and 158 B).
 // The constants below are 1.5 to 1.8 times that (1D/2D/3D: 920, 3667 and 17825 B at r = 4;
-// 500 B per cell), so that the check refuses what would not fit and only that.
+// 500 B per cell in 1D and 2D, 600 B in 3D: 1.5 times the old 1D figure, 2.6 to 2.9 times
+// the block figures), so that the check refuses what would not fit and only that.
 std::size_t bytes_per_particle(int dim, double support_in_spacings) {
   constexpr double kPi = 3.14159265358979323846;
   const double r = std::clamp(support_in_spacings, 1.0, 64.0);
@@ -68,6 +72,6 @@ std::size_t bytes_per_particle(int dim, double support_in_spacings) {
   return static_cast<std::size_t>(400.0 + 65.0 * neighbours);
 }
 
-std::size_t bytes_per_cell(int dim) { return 500 + 500 * static_cast<std::size_t>(std::max(dim - 1, 0)); }
+std::size_t bytes_per_cell(int dim) { return dim <= 2 ? 500 : 600; }
 
 }  // namespace pelton

@@ -10,6 +10,8 @@
 #include <cerrno>
 #include <cmath>
 #include <fstream>
+#include <limits>
+#include <set>
 #include <sstream>
 
 #include "params_impl.hpp"
@@ -150,7 +152,7 @@ const ParamSpec* declared(const toml::table& doc, const std::vector<std::string>
     schema = component_schema(Category::solver, selected_type(at ? at->get("solver") : nullptr, ""));
     i = 2;
   } else if (path[0] == "initial") {
-    schema = hold(detail::initial_schema(1.0, 1.0));  // one variant named "initial", found in `doc`
+    schema = hold(detail::initial_schema(1.0, 1.0, 0));  // one variant named "initial", found in `doc`
     at = &doc;
     i = 0;
   } else if (path[0] == "run") {
@@ -540,21 +542,25 @@ class SceneBuilder {
 
   std::shared_ptr<Params::Impl> stage_initial() {
     const toml::node* n = doc_.get("initial");
-    const Schema schema = detail::initial_schema(eos_.rho0, bounds_.upper[0] - bounds_.lower[0]);
+    const Schema schema =
+        detail::initial_schema(eos_.rho0, bounds_.upper[0] - bounds_.lower[0], dim_ok_ ? dim_ : 0);
     const ParamSpec& spec = *schema.find("initial");
     if (!n) {
-      v_.error(root_pos_, fmt::format("missing required table [initial] (type = one of {})",
-                                      "riemann, uniform, acoustic-wave"));
+      std::vector<std::string> types;
+      for (const auto& alt : *spec.alternatives) types.push_back(alt.first);
+      v_.error(root_pos_, fmt::format("missing required table [initial] (type = one of {})", join(types)));
       return detail::Validator::placeholder("initial", root_pos_, {});
     }
     auto impl = v_.variant(n, spec, "initial", pos_of(*n, root_pos_));
     const Params p(impl);
 
     const Real lo = bounds_.lower[0], hi = bounds_.upper[0];
-    if (p.type() == "riemann" && geometry_ok_ && valid(p, "x0")) {
-      const Real x0 = p.real("x0");
-      if (!(x0 > lo && x0 < hi))
-        v_.error(p.pos("x0"), fmt::format("initial.x0 = {} is outside the domain; valid: ({}, {})", format_real(x0), lo, hi));
+    if (p.type() == "riemann") {
+      check_riemann_plane(p);
+    } else if (p.type() == "taylor-green") {
+      check_taylor_green(p);
+    } else if (p.type() == "acoustic-pulse") {
+      check_acoustic_pulse(p);
     } else if (p.type() == "acoustic-wave" && geometry_ok_ && x_periodic_ && valid(p, "wavelength")) {
       const Real waves = (hi - lo) / p.real("wavelength");
       if (std::abs(waves - std::round(waves)) > 1e-9 * std::max<Real>(1.0, waves) || std::round(waves) < 1.0)
@@ -568,6 +574,173 @@ class SceneBuilder {
     if (eos_ok_ && geometry_ok_) check_gravity();
     if (impl->ok) initial_ = p;
     return impl;
+  }
+
+  /// `initial.normal` (default the x axis) as a unit vector, nullopt when it is invalid or
+  /// not of unit length (reported by check_riemann_plane).
+  [[nodiscard]] std::optional<std::array<Real, 3>> riemann_normal(const Params& p) const {
+    std::array<Real, 3> n{1, 0, 0};
+    if (!p.has("normal")) return n;
+    if (!valid(p, "normal")) return std::nullopt;
+    const auto v = p.reals("normal");
+    if (v.size() != static_cast<std::size_t>(dim_)) return std::nullopt;
+    Real len2 = 0;
+    for (const Real x : v) len2 += x * x;
+    const Real len = std::sqrt(len2);
+    if (!(std::abs(len - 1.0) <= kUnitTolerance)) return std::nullopt;
+    n = {0, 0, 0};
+    for (std::size_t d = 0; d < v.size(); ++d) n[d] = v[d] / len;
+    return n;
+  }
+
+  /// The discontinuity normal . x = x0 of a riemann initial state: a unit normal, and a
+  /// plane that cuts the box (docs/scenes.md, [initial]).
+  void check_riemann_plane(const Params& p) {
+    if (p.has("normal") && valid(p, "normal") && dim_ok_) {
+      const auto v = p.reals("normal");
+      Real len2 = 0;
+      for (const Real x : v) len2 += x * x;
+      const Real len = std::sqrt(len2);
+      if (v.size() == static_cast<std::size_t>(dim_) && !(std::abs(len - 1.0) <= kUnitTolerance)) {
+        std::string hint;
+        if (len > 0 && std::isfinite(len)) {
+          std::vector<Real> unit;
+          for (const Real x : v) unit.push_back(x / len);
+          hint = fmt::format("; use {} (normal / |normal|)", format_reals(unit, true));
+        }
+        v_.error(p.pos("normal"), fmt::format("initial.normal = {} is not a unit vector: its length is {:.10g}{}",
+                                              format_reals(v), len, hint));
+      }
+    }
+    if (!geometry_ok_ || !valid(p, "x0")) return;
+    const auto n = riemann_normal(p);
+    if (!n) return;
+    const Real x0 = p.real("x0");
+    // The plane cuts the box where normal . x takes values on both sides of x0: between
+    // the smallest and the largest normal . corner.
+    Real lo = 0, hi = 0;
+    for (int d = 0; d < dim_; ++d) {
+      const auto a = static_cast<std::size_t>(d);
+      lo += std::min((*n)[a] * bounds_.lower[a], (*n)[a] * bounds_.upper[a]);
+      hi += std::max((*n)[a] * bounds_.lower[a], (*n)[a] * bounds_.upper[a]);
+    }
+    if (x0 > lo && x0 < hi) return;
+    if (!p.has("normal")) {
+      v_.error(p.pos("x0"), fmt::format("initial.x0 = {} is outside the domain; valid: ({}, {})", format_real(x0),
+                                        bounds_.lower[0], bounds_.upper[0]));
+    } else {
+      v_.error(p.pos("x0"), fmt::format("initial.x0 = {}: the plane normal . x = x0 (normal = {}) does not cut the "
+                                        "box; valid: ({:.10g}, {:.10g}), the range of normal . x over the box",
+                                        format_real(x0), format_reals(p.reals("normal")), lo, hi));
+    }
+  }
+
+  /// Every face periodic and every side of the same length (relative 1e-9).
+  void check_taylor_green(const Params& p) {
+    if (!dim_ok_) return;
+    if (dim_ == 1) {
+      v_.error(p.pos("type"), "initial: taylor-green needs run.dimension = 2 or 3 (the scene is 1D)");
+      return;
+    }
+    static constexpr const char* axes[] = {"x", "y", "z"};
+    std::vector<std::string> not_periodic;
+    for (int f = 0; f < 2 * dim_; ++f)
+      if (boundaries_[static_cast<std::size_t>(f)].type != BoundaryType::periodic)
+        not_periodic.emplace_back(detail::face_names[static_cast<std::size_t>(f)]);
+    if (!not_periodic.empty())
+      v_.error(p.pos("type"), fmt::format("initial: taylor-green needs a periodic box, but boundary.{} {} not "
+                                          "periodic; set every face periodic",
+                                          join(not_periodic, ", boundary."), not_periodic.size() == 1 ? "is" : "are"));
+    if (!geometry_ok_) return;
+    const Real L = bounds_.upper[0] - bounds_.lower[0];
+    std::vector<std::string> sides;
+    bool square = true;
+    for (int d = 0; d < dim_; ++d) {
+      const auto a = static_cast<std::size_t>(d);
+      const Real len = bounds_.upper[a] - bounds_.lower[a];
+      sides.push_back(fmt::format("L{} = {}", axes[d], format_real(len)));
+      if (std::abs(len - L) > 1e-9 * L) square = false;
+    }
+    if (!square)
+      v_.error(p.pos("type"), fmt::format("initial: taylor-green needs a {} box of equal sides, got {}; make "
+                                          "geometry.upper - geometry.lower the same on every axis",
+                                          dim_ == 2 ? "square" : "cubic", join(sides)));
+  }
+
+  /// The pulse's centre inside the box, its density positive; a warning when end_time lets
+  /// it reach a face (the reference is the free-space solution).
+  void check_acoustic_pulse(const Params& p) {
+    static constexpr const char* axes[] = {"x", "y", "z"};
+    if (geometry_ok_ && valid(p, "center") && p.has("center")) {
+      const auto c = p.reals("center");
+      for (std::size_t d = 0; d < c.size() && d < static_cast<std::size_t>(dim_); ++d) {
+        if (c[d] > bounds_.lower[d] && c[d] < bounds_.upper[d]) continue;
+        v_.error(p.pos("center"), fmt::format("initial.center = {} is outside the box: center[{}] = {} is not in "
+                                              "({}, {}), the box along {}",
+                                              format_reals(c), d, format_real(c[d]), bounds_.lower[d],
+                                              bounds_.upper[d], axes[d]));
+        return;
+      }
+    }
+    if (eos_ok_ && valid(p, "amplitude")) {
+      const Real A = p.real("amplitude");
+      const Real rho_min = eos_.rho0 + std::min<Real>(A, 0.0) / (eos_.c0 * eos_.c0);
+      if (!(rho_min > eos_.vacuum_density()))
+        v_.error(p.pos("amplitude"),
+                 fmt::format("initial.amplitude = {} Pa gives a density rho0 + amplitude / c0^2 = {:.6g} kg/m^3 at "
+                             "the centre, below the vacuum density {:g} kg/m^3 (1 % of rho0); a linear-acoustics "
+                             "pulse needs |amplitude| << rho0 c0^2 = {:.6g} Pa",
+                             format_real(A), rho_min, eos_.vacuum_density(), eos_.rho0 * eos_.c0 * eos_.c0));
+    }
+    if (!geometry_ok_ || !eos_ok_ || !valid(p, "center") || !valid(p, "width") || !valid(run_, "end_time")) return;
+    const auto c = p.reals("center");
+    if (c.size() != static_cast<std::size_t>(dim_)) return;
+    // The nearest face, and when the pulse (its front c0 t + 3 widths: exp(-9) = 1e-4 of the
+    // amplitude) reaches it.
+    Real gap = std::numeric_limits<Real>::infinity();
+    std::string face;
+    for (int d = 0; d < dim_; ++d) {
+      const auto a = static_cast<std::size_t>(d);
+      for (const bool upper : {false, true}) {
+        const Real g = upper ? bounds_.upper[a] - c[a] : c[a] - bounds_.lower[a];
+        if (g < gap) {
+          gap = g;
+          face = detail::face_names[2 * a + (upper ? 1 : 0)];
+        }
+      }
+    }
+    const Real width = p.real("width"), end = run_.real("end_time");
+    const Real reach = gap - kPulseWidths * width;
+    if (eos_.c0 * end <= reach) return;
+    const Real t_reach = std::max<Real>(0.0, reach / eos_.c0);
+    log().warn("{}: initial: the acoustic pulse (centre {}, width {} m) reaches boundary.{} at t = {:.4g} s, before "
+               "run.end_time = {} s (front c0 t + {:g} widths, {:.3g} m away): the reference is the free-space "
+               "solution, so the errors in summary.json will include what that face reflects or lets in",
+               file_, format_reals(c), format_real(width), face, t_reach, format_real(end), kPulseWidths, gap);
+  }
+
+  /// "[0.6, 0.8]" (format_real entries, or 6 significant digits when `short_form`).
+  static std::string format_reals(const std::vector<Real>& v, bool short_form = false) {
+    std::vector<std::string> parts;
+    for (const Real x : v) parts.push_back(short_form ? fmt::format("{:.6g}", x) : format_real(x));
+    return "[" + join(parts) + "]";
+  }
+
+  /// The initial velocity of a uniform state: `u` as a number (along x) or per axis.
+  [[nodiscard]] std::array<Real, 3> uniform_velocity(const Params& p) const {
+    std::array<Real, 3> v{0, 0, 0};
+    if (!valid(p, "u") || !p.has("u")) return v;
+    const auto u = p.reals("u");
+    for (std::size_t d = 0; d < u.size() && d < 3; ++d) v[d] = u[d];
+    return v;
+  }
+  static Real norm(const std::array<Real, 3>& v) { return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]); }
+
+  /// The pressure range of a Taylor-Green vortex about its base pressure: +-rho U^2 / 2
+  /// (2D), +-3/8 rho U^2 (3D).
+  [[nodiscard]] Real taylor_green_swing(const Params& p) const {
+    const Real rho = p.real("rho"), U = p.real("U");
+    return (dim_ == 3 ? 0.375 : 0.5) * rho * U * U;
   }
 
   /// The largest |u| of the initial state and the inlets, and the largest sound speed of
@@ -587,13 +760,22 @@ class SceneBuilder {
       for (const char* side : {"left", "right"})
         if (p.impl().subs.contains(side)) add(p.sub(side), 0.0);
     } else if (p.type() == "uniform") {
-      add(p, 0.0);
+      if (valid(p, "rho")) s.c = eos_.sound_speed(p.real("rho"));
+      s.u = norm(uniform_velocity(p));
     } else if (p.type() == "acoustic-wave") {
       add(p, valid(p, "amplitude") ? std::abs(p.real("amplitude")) : 0.0);
+    } else if (p.type() == "taylor-green" && valid(p, "rho") && valid(p, "U")) {
+      // The densest point, at the pressure maximum.
+      s.c = eos_.sound_speed(eos_.density(eos_.pressure(p.real("rho")) + taylor_green_swing(p)));
+      s.u = std::abs(p.real("U"));
+    } else if (p.type() == "acoustic-pulse" && valid(p, "amplitude")) {
+      const Real A = p.real("amplitude");
+      s.c = eos_.sound_speed(eos_.rho0 + std::max<Real>(A, 0.0) / (eos_.c0 * eos_.c0));
+      s.u = std::abs(A) / (eos_.rho0 * eos_.c0);
     }
     for (const BoundarySpec& b : boundaries_)
       if (b.type == BoundaryType::inlet) s.u = std::max(s.u, std::abs(b.u) + std::abs(b.U0));
-    if (s.c == 0) s.c = eos_.c0;
+    if (!(s.c > 0) || !std::isfinite(s.c)) s.c = eos_.c0;
     return s;
   }
 
@@ -601,14 +783,17 @@ class SceneBuilder {
   /// (density changes of a few per cent), so |u| > c means that c0 is not the liquid's
   /// sound speed (the issue's "c0 so small", e.g. c0 = 1 m/s under a 100 m/s flow).
   void check_mach(const Params& p) {
-    const auto check = [&](const Params& t, std::string_view key, Real rho, Real u, std::string_view what) {
+    // `what` = value, or just `what` when it names the value itself (with_value false).
+    const auto check = [&](const Params& t, std::string_view key, Real rho, Real u, std::string_view what,
+                           bool with_value = true) {
       const Real c = eos_.sound_speed(rho);
       const Real mach = std::abs(u) / c;
       if (!(mach > kMaxMach)) return;
-      v_.error(t.pos(key), fmt::format("{} = {} m/s is supersonic: Mach {:.3g} (|u| / c = {} / {:.6g} m/s, c at rho = "
+      const std::string named = with_value ? fmt::format("{} = {}", what, format_real(u)) : std::string(what);
+      v_.error(t.pos(key), fmt::format("{} m/s is supersonic: Mach {:.3g} (|u| / c = {} / {:.6g} m/s, c at rho = "
                                        "{}); the Tait fluid models a weakly compressible liquid, at most Mach {:g}; "
                                        "raise fluid.c0 (now {}) or lower the velocity",
-                                       what, format_real(u), mach, format_real(std::abs(u)), c, format_real(rho),
+                                       named, mach, format_real(std::abs(u)), c, format_real(rho),
                                        kMaxMach, format_real(eos_.c0)));
     };
     const auto state = [&](const Params& t, Real extra) {
@@ -618,10 +803,19 @@ class SceneBuilder {
     // Riemann data are left to the exact solver: strong and cavitating waves are legitimate
     // scenes whose run must fail (exit 3, "vacuum in Riemann problem"); a state supersonic
     // everywhere (uniform, acoustic wave, inlet) is what a wrong c0 gives.
-    if (p.type() == "uniform") {
+    if (p.type() == "uniform" && p.has("u") && valid(p, "u") && p.is_array("u")) {
+      // initial.u = [300.0, 400.0] (|u| = 500.0) m/s is supersonic: ...
+      if (valid(p, "rho"))
+        check(p, "u", p.real("rho"), norm(uniform_velocity(p)),
+              fmt::format("{}.u = {} (|u| = {})", p.path(), format_reals(p.reals("u")),
+                          format_real(norm(uniform_velocity(p)))),
+              false);
+    } else if (p.type() == "uniform") {
       state(p, 0.0);
     } else if (p.type() == "acoustic-wave" && valid(p, "amplitude")) {
       state(p, std::abs(p.real("amplitude")));
+    } else if (p.type() == "taylor-green" && valid(p, "rho") && valid(p, "U")) {
+      check(p, "U", p.real("rho"), p.real("U"), p.path() + ".U");
     }
     const Params b = run_boundary_;
     for (std::size_t f = 0; f < boundaries_.size(); ++f) {
@@ -668,8 +862,28 @@ class SceneBuilder {
     if (p.type() == "riemann") {
       for (const char* side : {"left", "right"})
         if (p.impl().subs.contains(side)) check(p.sub(side), "rho");
-    } else if (p.type() == "uniform" || p.type() == "acoustic-wave") {
+    } else if (p.type() == "uniform" || p.type() == "acoustic-wave" || p.type() == "taylor-green") {
       check(p, "rho");
+    }
+    // The vortex's pressure minimum must stay above the tension limit -B (and its maximum
+    // representable): U^2 rho / 2 > B + p(rho) leaves the centre of each vortex without a
+    // density.
+    if (p.type() == "taylor-green" && dim_ok_ && dim_ >= 2 && valid(p, "rho") && valid(p, "U")) {
+      const Real base = eos_.pressure(p.real("rho")), swing = taylor_green_swing(p);
+      const Real p_vac = eos_.pressure(eos_.vacuum_density());
+      const std::string head = fmt::format("initial.U = {} m/s swings the pressure by +-{:.6g} Pa about p(rho) = {:.6g} Pa",
+                                           format_real(p.real("U")), swing, base);
+      if (!(base - swing > p_vac)) {
+        // The largest |U| whose trough stays above the vacuum pressure.
+        const Real u_max = std::sqrt(std::max<Real>(0.0, base - p_vac) / (taylor_green_swing(p) / (p.real("U") * p.real("U"))));
+        v_.error(p.pos("U"), fmt::format("{}: the trough {:.6g} Pa is below the vacuum pressure {:.6g} Pa of the fluid "
+                                         "(density 1 % of rho0, near the tension limit -B): the vortices' centres would "
+                                         "cavitate; use |U| < {:.4g} m/s",
+                                         head, base - swing, p_vac, u_max));
+      } else if (!std::isfinite(eos_.density(base + swing))) {
+        v_.error(p.pos("U"), fmt::format("{}: the peak {:.6g} Pa has no representable density; lower U", head,
+                                         base + swing));
+      }
     }
   }
 
@@ -695,13 +909,26 @@ class SceneBuilder {
     };
 
     if (p.type() == "riemann") {
+      // The plane normal . x = x0; u is the velocity along the normal (1D: n = (1), the
+      // same bits as x[0] and u).
+      const auto normal = riemann_normal(p);
+      if (!normal) return;  // reported by check_riemann_plane
+      const std::array<Real, 3> n = *normal;
       const Real x0 = p.real("x0");
       const RiemannState left{p.sub("left").real("rho"), p.sub("left").real("u")};
       const RiemannState right{p.sub("right").real("rho"), p.sub("right").real("u")};
+      const auto along = [dim, n](const Real* x) {
+        Real s = 0;
+        for (int d = 0; d < dim; ++d) s += n[static_cast<std::size_t>(d)] * x[d];
+        return s;
+      };
+      const auto put_normal = [dim, n](Real* v, Real u) {
+        for (int d = 0; d < dim; ++d) v[d] = u * n[static_cast<std::size_t>(d)];
+      };
       out.context.initial = [=](const Real* x, Real& rho, Real* v) {
-        const RiemannState s = x[0] < x0 ? left : right;
+        const RiemannState s = along(x) < x0 ? left : right;
         rho = s.rho;
-        put(v, s.u);
+        put_normal(v, s.u);
       };
       const auto exact = ExactRiemann::solve(eos, left, right);
       if (!exact) {
@@ -710,21 +937,24 @@ class SceneBuilder {
         return;
       }
       out.reference = [=, sol = *exact](const Real* x, Real t, Real& rho, Real* v) {
-        const RiemannState s = t > 0 ? sol.sample((x[0] - x0) / t) : (x[0] < x0 ? left : right);
+        const Real xn = along(x);
+        const RiemannState s = t > 0 ? sol.sample((xn - x0) / t) : (xn < x0 ? left : right);
         rho = s.rho;
-        put(v, s.u);
+        put_normal(v, s.u);
       };
       out.reference_name = "exact-riemann";
     } else if (p.type() == "uniform") {
-      const Real rho0 = p.real("rho"), u0 = p.real("u");
+      const Real rho0 = p.real("rho");
+      const std::array<Real, 3> u0 = uniform_velocity(p);
       const auto constant = [=](const Real*, Real& rho, Real* v) {
         rho = rho0;
-        put(v, u0);
+        for (int d = 0; d < dim; ++d) v[d] = u0[static_cast<std::size_t>(d)];
       };
       out.context.initial = constant;
       const BoundarySpec& in = boundaries_[0];
       if (in.type == BoundaryType::inlet && in.U0 != 0.0 && in.frequency > 0.0) {
-        const bool at_rest = u0 == 0.0 && in.u == 0.0 && std::abs(rho0 - eos.rho0) <= 1e-12 * eos.rho0;
+        const bool at_rest =
+            norm(u0) == 0.0 && in.u == 0.0 && std::abs(rho0 - eos.rho0) <= 1e-12 * eos.rho0;
         if (!at_rest) {
           out.reference_name = "none (inlet into fluid not at rest at rho0)";
           return;
@@ -759,6 +989,51 @@ class SceneBuilder {
         put(v, s.u);
       };
       out.reference_name = "periodic-simple-wave";
+    } else if (p.type() == "taylor-green") {
+      if (dim < 2) return;  // refused by check_taylor_green
+      const TaylorGreen vortex(eos, dim, p.real("U"), bounds_.upper[0] - bounds_.lower[0], p.real("rho"),
+                               bounds_.lower);
+      const auto field = [=](const Real* x, Real& rho, Real* v) {
+        Real pressure = 0;
+        vortex.sample(x, pressure, rho, v);
+      };
+      out.context.initial = field;
+      if (dim == 3) {
+        // The 3D vortex stretches and breaks down: its initial field is no solution at t > 0.
+        out.reference_name = "none (the 3D Taylor-Green vortex is not steady)";
+        return;
+      }
+      // Steady for the incompressible Euler equations; the weakly compressible flow departs
+      // from it by O(Ma^2) (docs/theory.md §9.6).
+      out.reference = [=](const Real* x, Real, Real& rho, Real* v) { field(x, rho, v); };
+      out.reference_name = "taylor-green";
+    } else if (p.type() == "acoustic-pulse") {
+      const auto c = p.reals("center");
+      std::array<Real, 3> center{0, 0, 0};
+      for (std::size_t d = 0; d < c.size() && d < 3; ++d) center[d] = c[d];
+      // The farthest corner of the box from the centre: the 2D table's range.
+      Real reach2 = 0;
+      for (int d = 0; d < dim; ++d) {
+        const auto a = static_cast<std::size_t>(d);
+        const Real far = std::max(center[a] - bounds_.lower[a], bounds_.upper[a] - center[a]);
+        reach2 += far * far;
+      }
+      const Real A = p.real("amplitude"), width = p.real("width");
+      const AcousticPulse pulse(eos, dim, A, width, center, 1.01 * std::sqrt(reach2));
+      out.context.initial = [=](const Real* x, Real& rho, Real* v) {
+        Real r2 = 0;
+        for (int d = 0; d < dim; ++d) {
+          const Real e = x[d] - center[static_cast<std::size_t>(d)];
+          r2 += e * e;
+        }
+        rho = eos.rho0 + A * std::exp(-r2 / (width * width)) / (eos.c0 * eos.c0);
+        for (int d = 0; d < dim; ++d) v[d] = 0.0;
+      };
+      out.reference = [=](const Real* x, Real t, Real& rho, Real* v) {
+        Real p_prime = 0;
+        pulse.sample(x, t, p_prime, rho, v);
+      };
+      out.reference_name = "acoustic-pulse";
     }
   }
 
@@ -804,8 +1079,10 @@ class SceneBuilder {
       const bool fits = fits_in_memory(*node, path);
       all_fit_ = all_fit_ && fits;
       v_.set_context(core_ok_ && fits ? &ctx : nullptr);
+      const std::size_t errors_before = v_.error_count();
       auto impl = v_.component(node, Category::solver, "", path, pos, "solver");
       v_.set_context(nullptr);
+      if (v_.error_count() != errors_before) reported_domains_.insert(name);
       out->key_pos.emplace(name, pos);
       out->values.insert_or_assign(name, impl->values);
       out->keys.push_back(name);
@@ -822,17 +1099,67 @@ class SceneBuilder {
   struct DomainCost {
     Params p;
     bool particles = false;
-    Real points = 0;     ///< particles or cells in total
-    Real spacing = 0;    ///< sph-ale: dx along x; fv: the largest cell
+    Real points = 0;     ///< particles or cells in total (the product over the axes)
+    std::array<Real, 3> spacing{0, 0, 0};  ///< per axis: sph-ale the lattice spacing; fv the largest cell
+    std::array<Real, 3> extent{0, 0, 0};   ///< fv: the region's length per axis
+    bool per_axis_cells = false;           ///< fv: `cells` given per axis
+    bool stretched = false;                ///< fv: a stretching other than 1 on some axis
     Real smallest = 0;   ///< sph-ale: h; fv: the smallest cell (the CFL length)
     Real speed = 0;      ///< signal speed of the CFL condition
     Real dt = 0;         ///< cfl * smallest / speed
     std::string length;  ///< what `smallest` is, for the message
   };
 
+  /// The box of a domain's validated `region` (1D `[lower, upper]`; `{ lower = [...], upper
+  /// = [...] }`, one entry per axis), the global box when it has none; nullopt for a shape
+  /// this dimension does not take (the solver's schema or check reports it). Never reads a
+  /// table-form value with reals().
+  [[nodiscard]] std::optional<Box> region_box(const Params& p) const {
+    Box b = bounds_;
+    if (!p.has("region")) return b;
+    const auto dim = static_cast<std::size_t>(dim_);
+    if (p.is_table("region")) {
+      const Params r = p.sub("region");
+      if (!r.has("lower") || !r.has("upper") || r.is_table("lower") || r.is_table("upper")) return std::nullopt;
+      const auto lo = r.reals("lower"), hi = r.reals("upper");
+      if (lo.size() != dim || hi.size() != dim) return std::nullopt;
+      for (std::size_t d = 0; d < dim; ++d) {
+        b.lower[d] = lo[d];
+        b.upper[d] = hi[d];
+      }
+      return b;
+    }
+    const auto r = p.reals("region");
+    if (dim != 1 || r.size() != 2) return std::nullopt;
+    b.lower[0] = r[0];
+    b.upper[0] = r[1];
+    return b;
+  }
+
+  /// "[0.4, 0.6]" in 1D, "[0.4, 0.6] x [0.2, 0.8]" in 2D/3D.
+  [[nodiscard]] std::string format_box(const Box& b) const {
+    std::vector<std::string> axes;
+    for (int d = 0; d < dim_; ++d) {
+      const auto a = static_cast<std::size_t>(d);
+      axes.push_back(fmt::format("[{}, {}]", format_real(b.lower[a]), format_real(b.upper[a])));
+    }
+    return join(axes, " x ");
+  }
+
+  /// A validated `stretching` along axis d: a number (every axis) or one entry per axis.
+  [[nodiscard]] Real stretching_along(const Params& p, int d) const {
+    if (!p.has("stretching") || p.is_table("stretching")) return 1.0;
+    const auto st = p.reals("stretching");
+    if (st.size() == 1) return st[0];
+    const auto a = static_cast<std::size_t>(d);
+    return a < st.size() ? st[a] : 1.0;
+  }
+
   /// sph-ale and fv domains as their stable_dt() sees them at t = 0 (SphAle<D>::stable_dt:
   /// cfl h / max(c + |v - v0|); FvDomain::stable_dt: cfl dx_min / max(|u| + c)). Other
-  /// solvers are not estimated.
+  /// solvers are not estimated. Points are the product over the axes: sph-ale's lattice
+  /// (make_lattice: `particles` along x, round(L / dx) on the other axes), fv's `cells`
+  /// (per axis, or along x with square cells: round(L / dx) on the other axes of its region).
   std::vector<DomainCost> domain_costs(const Params::Impl& domains) const {
     std::vector<DomainCost> out;
     const Speeds sp = initial_speeds(initial_);
@@ -840,7 +1167,8 @@ class SceneBuilder {
     const Real lx = bounds_.upper[0] - bounds_.lower[0];
     for (const auto& name : domains.keys) {
       const Params p(domains.subs.at(name));
-      if (!p.impl().ok) continue;
+      // A domain its solver's check refused is not costed: its numbers are what was refused.
+      if (!p.impl().ok || reported_domains_.contains(name)) continue;
       DomainCost c;
       c.p = p;
       if (p.type() == "sph-ale" && p.has("particles")) {
@@ -848,27 +1176,48 @@ class SceneBuilder {
         const Params k = p.sub("kernel");
         const Real h_over_dx = k.has("h_over_dx") ? k.real("h_over_dx") : 2.0;
         c.particles = true;
-        c.spacing = lx / n;
-        c.smallest = h_over_dx * c.spacing;
+        c.spacing[0] = lx / n;
+        c.smallest = h_over_dx * c.spacing[0];
         c.points = n;
         for (int d = 1; d < dim_; ++d) {
           const auto a = static_cast<std::size_t>(d);
-          c.points *= std::max<Real>(1.0, std::round((bounds_.upper[a] - bounds_.lower[a]) / c.spacing));
+          const Real len = bounds_.upper[a] - bounds_.lower[a];
+          const Real count = std::max<Real>(1.0, std::round(len / c.spacing[0]));
+          c.points *= count;
+          c.spacing[a] = len / count;
         }
         // Lagrangian particles move with the flow: only c counts (|v - v0| = 0).
         c.speed = sp.c + (p.string("transport") == "lagrangian" ? 0.0 : sp.u);
         c.length = fmt::format("h = {:.3g} m", c.smallest);
       } else if (p.type() == "fv" && p.has("cells")) {
-        const std::int64_t n = p.integer("cells");
-        Real lo = bounds_.lower[0], hi = bounds_.upper[0];
-        if (p.has("region") && p.reals("region").size() == 2) {
-          lo = p.reals("region")[0];
-          hi = p.reals("region")[1];
+        const Box b = region_box(p).value_or(bounds_);
+        std::array<Real, 3> cells{1, 1, 1};
+        if (p.is_array("cells")) {
+          const auto given = p.reals("cells");
+          if (given.size() != static_cast<std::size_t>(dim_)) continue;  // the solver's schema reports it
+          for (std::size_t d = 0; d < given.size(); ++d) cells[d] = given[d];
+          c.per_axis_cells = true;
+        } else {
+          cells[0] = static_cast<Real>(p.integer("cells"));
+          const Real dx = (b.upper[0] - b.lower[0]) / cells[0];
+          for (int d = 1; d < dim_; ++d) {
+            const auto a = static_cast<std::size_t>(d);
+            cells[a] = std::max<Real>(1.0, std::round((b.upper[a] - b.lower[a]) / dx));
+          }
         }
-        const auto [smallest, largest] = fv_cell_sizes(n, hi - lo, p.has("stretching") ? p.real("stretching") : 1.0);
-        c.points = static_cast<Real>(n);
-        c.spacing = largest;
-        c.smallest = smallest;
+        c.points = 1;
+        c.smallest = std::numeric_limits<Real>::infinity();
+        for (int d = 0; d < dim_; ++d) {
+          const auto a = static_cast<std::size_t>(d);
+          const Real st = stretching_along(p, d);
+          c.stretched = c.stretched || st != 1.0;
+          c.extent[a] = b.upper[a] - b.lower[a];
+          const auto [smallest, largest] =
+              fv_cell_sizes(static_cast<std::int64_t>(std::min<Real>(cells[a], 9e18)), c.extent[a], st);
+          c.points *= cells[a];
+          c.spacing[a] = largest;
+          c.smallest = std::min(c.smallest, smallest);
+        }
         c.speed = sp.c + sp.u;
         c.length = fmt::format("smallest cell {:.3g} m", c.smallest);
       } else {
@@ -909,21 +1258,41 @@ class SceneBuilder {
     // particles alone, up to u = 175 m/s against the exact 80 at cells = 2.
     const auto particle = std::find_if(costs.begin(), costs.end(), [](const DomainCost& c) { return c.particles; });
     if (particle != costs.end() && costs.size() > 1) {
+      static constexpr const char* axes[] = {"x", "y", "z"};
       for (const DomainCost& c : costs) {
-        if (c.particles || !(c.spacing > kMaxCellOverSpacing * particle->spacing * (1.0 + 1e-9))) continue;
-        const bool stretched = c.p.has("stretching") && c.p.real("stretching") != 1.0;
-        const Real length = c.points * c.spacing;  // uniform: the region; an upper bound when stretched
-        const auto needed = static_cast<std::int64_t>(
-            std::ceil(std::min<Real>(9e18, length / (kMaxCellOverSpacing * particle->spacing) * (1.0 - 1e-12))));
-        v_.error(c.p.pos(stretched ? "stretching" : "cells"),
-                 fmt::format("{}: {} of {:.3g} m {} coarser than the particle spacing {:.3g} m of {}; the "
+        if (c.particles) continue;
+        // The axis whose cells are coarsest against the particle spacing along it.
+        int worst = -1;
+        Real ratio = 0;
+        for (int d = 0; d < dim_; ++d) {
+          const auto a = static_cast<std::size_t>(d);
+          if (!(c.spacing[a] > kMaxCellOverSpacing * particle->spacing[a] * (1.0 + 1e-9))) continue;
+          if (c.spacing[a] / particle->spacing[a] > ratio * (1.0 + 1e-9)) {  // ties: the first axis
+            ratio = c.spacing[a] / particle->spacing[a];
+            worst = d;
+          }
+        }
+        if (worst < 0) continue;
+        const auto a = static_cast<std::size_t>(worst);
+        const Real sph = particle->spacing[a];
+        const std::string along = dim_ == 1 ? "" : fmt::format(" along {}", axes[worst]);
+        // Integer cells are along x (square cells): the x count that brings this axis to the limit.
+        const auto needed = static_cast<std::int64_t>(std::ceil(std::min<Real>(
+            9e18, (c.per_axis_cells ? c.extent[a] : c.extent[0]) / (kMaxCellOverSpacing * sph) * (1.0 - 1e-12))));
+        std::string how;
+        if (c.stretched)
+          how = "use more cells or a stretching closer to 1";
+        else if (c.per_axis_cells)
+          how = fmt::format("use cells[{}] >= {}", worst, needed);
+        else
+          how = fmt::format("use cells >= {}", needed);
+        v_.error(c.p.pos(c.stretched ? "stretching" : "cells"),
+                 fmt::format("{}: {} of {:.3g} m{} {} coarser than the particle spacing {:.3g} m{} of {}; the "
                              "coupling needs dx_FV <= {:g} dx_SPH = {:.3g} m (coarser cells give larger errors than "
                              "the particles alone); {}",
-                             c.p.path(), stretched ? "the largest cell" : "cells", c.spacing,
-                             stretched ? "is" : "are", particle->spacing,
-                             particle->p.path(), kMaxCellOverSpacing, kMaxCellOverSpacing * particle->spacing,
-                             stretched ? std::string("use more cells or a stretching closer to 1")
-                                       : fmt::format("use cells >= {}", needed)));
+                             c.p.path(), c.stretched ? "the largest cell" : "cells", c.spacing[a], along,
+                             c.stretched ? "is" : "are", sph, along, particle->p.path(), kMaxCellOverSpacing,
+                             kMaxCellOverSpacing * sph, how));
       }
     }
 
@@ -977,26 +1346,97 @@ class SceneBuilder {
     return t && t->is_string() ? t->as_string()->get() : std::string("subcycle");
   }
 
+  /// A finite number of the scene text (integer or float), for checks made before the
+  /// schema has validated the value.
+  static std::optional<Real> raw_number(const toml::node* n) {
+    if (!n) return std::nullopt;
+    if (const auto* i = n->as_integer()) return static_cast<Real>(i->get());
+    if (const auto* f = n->as_floating_point(); f && std::isfinite(f->get())) return f->get();
+    return std::nullopt;
+  }
+
+  /// The box of a domain's `region` as the scene writes it (1D `[lower, upper]`, or `{ lower
+  /// = [...], upper = [...] }`), the global box when it is absent or unusable.
+  [[nodiscard]] Box raw_region(const toml::table& domain) const {
+    Box b = bounds_;
+    const toml::node* r = domain.get("region");
+    if (!r) return b;
+    const auto dim = static_cast<std::size_t>(dim_);
+    std::array<Real, 3> lo{}, hi{};
+    if (const auto* a = r->as_array()) {
+      if (dim != 1 || a->size() != 2) return b;
+      const auto l = raw_number(a->get(0)), h = raw_number(a->get(1));
+      if (!l || !h) return b;
+      lo[0] = *l;
+      hi[0] = *h;
+    } else if (const auto* t = r->as_table()) {
+      const auto* la = t->get("lower") ? t->get("lower")->as_array() : nullptr;
+      const auto* ua = t->get("upper") ? t->get("upper")->as_array() : nullptr;
+      if (!la || !ua || la->size() != dim || ua->size() != dim) return b;
+      for (std::size_t d = 0; d < dim; ++d) {
+        const auto l = raw_number(la->get(d)), h = raw_number(ua->get(d));
+        if (!l || !h) return b;
+        lo[d] = *l;
+        hi[d] = *h;
+      }
+    } else {
+      return b;
+    }
+    for (std::size_t d = 0; d < dim; ++d)
+      if (!(lo[d] < hi[d])) return b;
+    for (std::size_t d = 0; d < dim; ++d) {
+      b.lower[d] = lo[d];
+      b.upper[d] = hi[d];
+    }
+    return b;
+  }
+
   /// Estimated memory of a domain's `particles` or `cells` (docs/scenes.md, "Resource
-  /// checks"): the count is along x; the other axes get count * L_axis / L_x points (at
-  /// least 1). Values the schema will reject are left to it, and so is everything when the
-  /// dimension or the geometry is invalid. Returns false when the domain was refused.
+  /// checks"): `particles` is the count along x, the other axes get count * L_axis / L_x
+  /// points (at least 1); `cells` is the count along x of the region (square cells: the
+  /// other axes get count * L_axis / L_x of the region) or one count per axis. Values the
+  /// schema will reject are left to it, and so is everything when the dimension or the
+  /// geometry is invalid. Returns false when the domain was refused.
   bool fits_in_memory(const toml::node& domain, const std::string& path) {
     const toml::table* t = domain.as_table();
     if (!t || !dim_ok_ || !geometry_ok_) return true;
     bool fits = true;
     for (const char* key : {"particles", "cells"}) {
-      const toml::node* n = t->get(key);
-      const auto* i = n ? n->as_integer() : nullptr;
-      if (!i || i->get() < 1) continue;
-      const auto count = static_cast<double>(i->get());
-      double points = count;
-      const double lx = bounds_.upper[0] - bounds_.lower[0];
-      for (int d = 1; d < dim_; ++d) {
-        const auto k = static_cast<std::size_t>(d);
-        points *= std::max(1.0, std::round(count * (bounds_.upper[k] - bounds_.lower[k]) / lx));
-      }
       const bool particle = std::string_view(key) == "particles";
+      const toml::node* n = t->get(key);
+      if (!n) continue;
+      const Box b = particle ? bounds_ : raw_region(*t);
+      double points = 0;
+      std::string value;
+      if (const auto* i = n->as_integer()) {
+        if (i->get() < 1) continue;
+        const auto count = static_cast<double>(i->get());
+        points = count;
+        const double lx = b.upper[0] - b.lower[0];
+        for (int d = 1; d < dim_; ++d) {
+          const auto k = static_cast<std::size_t>(d);
+          points *= std::max(1.0, std::round(count * (b.upper[k] - b.lower[k]) / lx));
+        }
+        value = std::to_string(i->get());
+      } else if (const auto* a = n->as_array(); a && !particle) {
+        // One count per axis (fv): the product, when every entry is a positive integer.
+        if (a->size() != static_cast<std::size_t>(dim_)) continue;
+        points = 1;
+        std::vector<std::string> parts;
+        for (const toml::node& e : *a) {
+          const auto* ei = e.as_integer();
+          if (!ei || ei->get() < 1) {
+            points = 0;
+            break;
+          }
+          points *= static_cast<double>(ei->get());
+          parts.push_back(std::to_string(ei->get()));
+        }
+        if (!(points > 0)) continue;
+        value = "[" + join(parts) + "]";
+      } else {
+        continue;
+      }
       const auto per_point =
           static_cast<double>(particle ? bytes_per_particle(dim_, support_in_spacings(*t)) : bytes_per_cell(dim_));
       const double bytes = points * per_point;
@@ -1005,7 +1445,7 @@ class SceneBuilder {
       if (!available_) available_ = available_memory().value_or(kUnknownMemory);
       if (auto why = check_allocation(static_cast<std::size_t>(clamped), *available_)) {
         v_.error(pos_of(*n, pos_of(domain, root_pos_)),
-                 fmt::format("{}.{} = {} {} ({:.3g} {} in {}D at about {} bytes each)", path, key, i->get(), *why,
+                 fmt::format("{}.{} = {} {} ({:.3g} {} in {}D at about {} bytes each)", path, key, value, *why,
                              points, particle ? "particles" : "cells", dim_, per_point));
         fits = false;
       }
@@ -1024,16 +1464,19 @@ class SceneBuilder {
     return std::isfinite(v) && v > 0 ? 2.0 * v : 4.0;
   }
 
-  /// Domains whose solver declares a `region` (an x interval; left out: the whole domain)
-  /// must not overlap each other where one of them gives it: overlapping meshes have no
-  /// coupling. (Two that both leave it out are left to the coupling, which knows whether
-  /// they are meshes.)
+  /// Domains whose solver declares a `region` (1D an x interval, 2D/3D a box `{ lower,
+  /// upper }`; left out: the whole domain). A region must lie inside the global box with a
+  /// positive extent along every axis (checked here unless the solver's own check already
+  /// reported on that domain, as fv's does in 1D), and regions must not overlap where one
+  /// of them gives it: overlapping meshes have no coupling. (Two that both leave it out are
+  /// left to the coupling, which knows whether they are meshes.)
   void check_regions(const Params::Impl& domains) {
     struct Region {
       Params p;
-      Real lo, hi;
+      Box box;
       bool given;
     };
+    static constexpr const char* axes[] = {"x", "y", "z"};
     std::vector<Region> regions;
     for (const auto& name : domains.keys) {
       const Params p(domains.subs.at(name));
@@ -1046,23 +1489,52 @@ class SceneBuilder {
       }
       const ParamSpec* spec = info->schema.find("region");
       if (!spec || spec->type != ParamType::real_array) continue;
-      Real lo = bounds_.lower[0], hi = bounds_.upper[0];
       const bool given = p.has("region");
-      if (given) {
-        const auto r = p.reals("region");
-        if (r.size() != 2 || !(r[0] < r[1])) continue;
-        lo = r[0];
-        hi = r[1];
+      const auto found = region_box(p);
+      if (!found) continue;  // a form this dimension does not take: the solver's schema or check reports it
+      const Box box = *found;
+      bool usable = true;
+      for (int d = 0; d < dim_ && usable; ++d) {
+        const auto a = static_cast<std::size_t>(d);
+        if (!(box.lower[a] < box.upper[a])) usable = false;
       }
-      for (const Region& other : regions) {
-        if ((given || other.given) && lo < other.hi && other.lo < hi)
+      if (given && !reported_domains_.contains(name)) {
+        const Real tol = 1e-12;
+        bool inside = true;
+        for (int d = 0; d < dim_; ++d) {
+          const auto a = static_cast<std::size_t>(d);
+          const Real slack = tol * (bounds_.upper[a] - bounds_.lower[a]);
+          if (box.lower[a] < bounds_.lower[a] - slack || box.upper[a] > bounds_.upper[a] + slack) inside = false;
+        }
+        if (!usable) {
+          int flat = 0;
+          while (flat + 1 < dim_ && box.lower[static_cast<std::size_t>(flat)] < box.upper[static_cast<std::size_t>(flat)])
+            ++flat;
           v_.error(p.pos("region"),
-                   fmt::format("{}.region = [{}, {}] overlaps {}.region = [{}, {}]{}; overlapping meshes are not "
-                               "supported (make the regions disjoint or merge them into one domain)",
-                               p.path(), format_real(lo), format_real(hi), other.p.path(), format_real(other.lo),
-                               format_real(other.hi), other.given ? "" : " (the whole domain)"));
+                   fmt::format("{}.region = {} has no extent along {}: lower < upper is needed on every axis",
+                               p.path(), format_box(box), axes[flat]));
+        } else if (!inside) {
+          v_.error(p.pos("region"), fmt::format("{}.region = {} must lie inside the global domain {}", p.path(),
+                                                format_box(box), format_box(bounds_)));
+          usable = false;
+        }
       }
-      regions.push_back({p, lo, hi, given});
+      if (!usable) continue;
+      for (const Region& other : regions) {
+        if (!given && !other.given) continue;
+        bool overlap = true;
+        for (int d = 0; d < dim_; ++d) {
+          const auto a = static_cast<std::size_t>(d);
+          if (!(box.lower[a] < other.box.upper[a] && other.box.lower[a] < box.upper[a])) overlap = false;
+        }
+        if (overlap)
+          v_.error(p.pos("region"),
+                   fmt::format("{}.region = {} overlaps {}.region = {}{}; overlapping meshes are not "
+                               "supported (make the regions disjoint or merge them into one domain)",
+                               p.path(), format_box(box), other.p.path(), format_box(other.box),
+                               other.given ? "" : " (the whole domain)"));
+      }
+      regions.push_back({p, box, given});
     }
   }
 
@@ -1091,6 +1563,11 @@ class SceneBuilder {
   Params run_, fluid_, run_boundary_;
   bool all_fit_ = true;
   static constexpr Real kMaxMach = 1.0;
+  /// |normal| - 1 allowed for initial.normal.
+  static constexpr Real kUnitTolerance = 1e-9;
+  /// An acoustic pulse "reaches" a face when its front c0 t + this many widths does
+  /// (exp(-9) = 1.2e-4 of the amplitude there).
+  static constexpr Real kPulseWidths = 3.0;
   /// Time steps and point-steps (points x steps) a run may need. 1e12 point-steps are 3.5
   /// days of one core for sph-ale (3.3e6 particle-steps/s measured, 1D ssp-rk2) and 10 hours
   /// for fv (2.7e7 cell-steps/s); 1e9 steps of even one point print days of ETA.
@@ -1104,6 +1581,9 @@ class SceneBuilder {
   /// Where /proc/meminfo is missing: assumed, so that absurd counts are still refused.
   static constexpr std::uint64_t kUnknownMemory = std::uint64_t{1} << 40;
   std::optional<std::uint64_t> available_;
+  /// Domains on which the solver's own check (or schema) reported something: their region
+  /// is not checked again here.
+  std::set<std::string> reported_domains_;
 };
 
 [[noreturn]] void throw_sorted(std::vector<Diagnostic> diags, const std::string& file,

@@ -80,19 +80,26 @@ Schema boundary_schema() {
   return s;
 }
 
-Schema initial_schema(Real rho0, Real length) {
+Schema initial_schema(Real rho0, Real length, int dim) {
   Schema state;
   state.real("rho", "density (kg/m^3)").require().positive();
-  state.real("u", "velocity along x (m/s)").def(0.0);
+  state.real("u", "velocity along the normal (m/s; along x without initial.normal)").def(0.0);
 
   Schema riemann;
   riemann.real("x0", "position of the initial discontinuity (inside the domain)").require();
-  riemann.table("left", state, "state for x < x0");
-  riemann.table("right", state, "state for x >= x0");
+  per_dimension(riemann.reals("normal",
+                              "unit normal of the discontinuity, the plane normal . x = x0 (one entry per "
+                              "dimension; default: the x axis); left is normal . x < x0"),
+                dim);
+  riemann.table("left", state, "state for normal . x < x0");
+  riemann.table("right", state, "state for normal . x >= x0");
 
   Schema uniform;
   uniform.real("rho", "density (kg/m^3)").def(rho0).positive();
-  uniform.real("u", "velocity along x (m/s)").def(0.0);
+  per_dimension(uniform.reals("u", "velocity (m/s): a number (along x) or one entry per dimension")
+                    .def(0.0)
+                    .scalar_or_array(),
+                dim);
 
   Schema wave;
   wave.real("amplitude", "velocity amplitude (m/s)").def(1.0);
@@ -100,10 +107,24 @@ Schema initial_schema(Real rho0, Real length) {
   wave.real("rho", "base density (kg/m^3)").def(rho0).positive();
   wave.real("u", "base velocity along x (m/s)").def(0.0);
 
+  Schema vortex;
+  vortex.real("U", "velocity amplitude (m/s)").require();
+  vortex.real("rho", "base density (kg/m^3); the pressure is p(rho) + rho U^2/4 (cos 2kx + cos 2ky) in 2D")
+      .def(rho0)
+      .positive();
+
+  Schema pulse;
+  pulse.real("amplitude", "peak pressure perturbation p' (Pa) of the Gaussian pulse").require();
+  per_dimension(pulse.reals("center", "centre of the pulse (m), one entry per dimension, inside the box").require(),
+                dim);
+  pulse.real("width", "Gaussian width w (m): p' = amplitude exp(-|x - center|^2 / w^2)").require().positive();
+
   std::vector<std::pair<std::string, Schema>> types;
   types.emplace_back("riemann", std::move(riemann));
   types.emplace_back("uniform", std::move(uniform));
   types.emplace_back("acoustic-wave", std::move(wave));
+  types.emplace_back("taylor-green", std::move(vortex));
+  types.emplace_back("acoustic-pulse", std::move(pulse));
   Schema s;
   s.variant("initial", std::move(types), "", "initial condition").require();
   return s;

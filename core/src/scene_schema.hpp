@@ -19,8 +19,9 @@ Schema geometry_schema(int dim);
 /// All six faces (faces the dimension lacks are rejected by the scene loader, which can
 /// say why).
 Schema boundary_schema();
-/// One variant spec named "initial"; its defaults depend on the fluid and the domain.
-Schema initial_schema(Real rho0, Real length);
+/// One variant spec named "initial"; its defaults depend on the fluid and the domain, its
+/// arrays' lengths on `dim` (0: the dimension itself is invalid; arrays then take 1 to 3).
+Schema initial_schema(Real rho0, Real length, int dim);
 Schema coupling_schema();
 /// [output]: which files a run writes besides final.csv and summary.json.
 Schema output_schema();

@@ -22,6 +22,7 @@
 #include "pelton/parallel.hpp"
 #include "pelton/version.hpp"
 #include "pelton/user_input.hpp"
+#include "pelton/vtk.hpp"
 #include "provenance.hpp"
 
 namespace pelton {
@@ -136,7 +137,8 @@ std::vector<std::string> remove_earlier_outputs(const fs::path& dir, const Check
       if (fs::equivalent(it->path(), from_file, e2)) continue;
       if (const auto st = checkpoint_step(name); st && *st <= from->clock.steps) continue;
       if (const auto pn = profile_number(name); pn && *pn < from->clock.snapshot) continue;
-      if (name == profile_index_name) continue;  // trimmed below
+      if (const auto vn = vtk::snapshot_number(name); vn && *vn < from->clock.snapshot) continue;
+      if (name == profile_index_name || name == vtk::collection_name) continue;  // trimmed below
     }
     doomed.push_back(it->path());
   }
@@ -164,6 +166,10 @@ std::vector<std::string> remove_earlier_outputs(const fs::path& dir, const Check
       write_file_atomic(index, kept);
       removed.push_back(fmt::format("{} ({} row{})", profile_index_name, dropped, dropped == 1 ? "" : "s"));
     }
+  }
+  if (from) {
+    if (const std::size_t n = vtk::trim_collection(dir / vtk::collection_name, from->clock.snapshot); n > 0)
+      removed.push_back(fmt::format("{} ({} entr{})", vtk::collection_name, n, n == 1 ? "y" : "ies"));
   }
   std::sort(removed.begin(), removed.end());
   return removed;
@@ -204,18 +210,33 @@ Real measured_stable_cfl(const std::string& method, TimeScheme scheme) {
 void ErrorNormSums::add(const Samples& s, const ReferenceSolution& ref, Real t, const Tait& eos) {
   std::array<Real, 3> vref{0, 0, 0};
   const auto dim = static_cast<std::size_t>(s.dim);
+  const auto accumulate = [](ErrorNorms& n, Real weight, Real e) {
+    n.L1 += weight * e;
+    n.L2 += weight * e * e;
+    n.Linf = std::max(n.Linf, e);
+  };
   for (std::size_t i = 0; i < s.size(); ++i) {
-    const Real w = s.weight[i];
-    if (!(w > 0)) continue;
+    const Real wi = s.weight[i];
+    if (!(wi > 0)) continue;
     Real rr = 0;
     ref(&s.x[i * dim], t, rr, vref.data());
     const Real er = std::abs(s.rho[i] - rr);
     const Real eu = std::abs(s.v[i * dim] - vref[0]);
     const Real ep = std::abs(s.p[i] - eos.pressure(rr));
-    wsum += w;
-    rho.L1 += w * er, u.L1 += w * eu, p.L1 += w * ep;
-    rho.L2 += w * er * er, u.L2 += w * eu * eu, p.L2 += w * ep * ep;
+    wsum += wi;
+    rho.L1 += wi * er, u.L1 += wi * eu, p.L1 += wi * ep;
+    rho.L2 += wi * er * er, u.L2 += wi * eu * eu, p.L2 += wi * ep * ep;
     rho.Linf = std::max(rho.Linf, er), u.Linf = std::max(u.Linf, eu), p.Linf = std::max(p.Linf, ep);
+    if (dim > 1) {
+      // Every velocity component (docs/scenes.md, summary.json errors.v, errors.w, errors.velocity).
+      Real e2 = eu * eu;
+      for (std::size_t d = 1; d < dim; ++d) {
+        const Real e = std::abs(s.v[i * dim + d] - vref[d]);
+        accumulate(d == 1 ? v : w, wi, e);
+        e2 += e * e;
+      }
+      accumulate(velocity, wi, std::sqrt(e2));
+    }
   }
 }
 
@@ -223,6 +244,16 @@ void ErrorNormSums::finish(ErrorNorms& rho_out, ErrorNorms& u_out, ErrorNorms& p
   rho_out = rho, u_out = u, p_out = p;
   if (wsum > 0) {
     for (ErrorNorms* n : {&rho_out, &u_out, &p_out}) {
+      n->L1 /= wsum;
+      n->L2 = std::sqrt(n->L2 / wsum);
+    }
+  }
+}
+
+void ErrorNormSums::finish_velocity(ErrorNorms& v_out, ErrorNorms& w_out, ErrorNorms& velocity_out) const {
+  v_out = v, w_out = w, velocity_out = velocity;
+  if (wsum > 0) {
+    for (ErrorNorms* n : {&v_out, &w_out, &velocity_out}) {
       n->L1 /= wsum;
       n->L2 = std::sqrt(n->L2 / wsum);
     }
@@ -286,14 +317,14 @@ void Simulation::write_samples_csv(const std::filesystem::path& file, const std:
 }
 
 Totals Simulation::totals() const {
-  if (coupling_) return coupling_->totals();
+  if (coupling_) return coupling_->totals();  // reduced over ranks there
   Totals t;
   for (const auto& [n, d] : domains_) {
     const Totals x = d->totals();
     t.mass += x.mass;
     for (int k = 0; k < 3; ++k) t.momentum[static_cast<std::size_t>(k)] += x.momentum[static_cast<std::size_t>(k)];
   }
-  return t;
+  return sum_over_ranks(*ctx_.comm, t);
 }
 
 Checkpoint Simulation::checkpoint(const CheckpointClock& clock) const {
@@ -413,6 +444,18 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
   const double wall_before = clock.wall_time_s;
   std::size_t last_checkpoint_step = std::numeric_limits<std::size_t>::max();
   auto interrupted = [&] { return ctl.interrupt && ctl.interrupt->load() != 0; };
+  // [output] vtk: a VTK file per domain beside each profile and final.csv, and snapshots.pvd.
+  std::optional<vtk::Series> vtk_series;
+  if (opt.write_files && scene_.output().boolean("vtk")) {
+    vtk_series.emplace(opt.output_dir, names);
+    if (ctl.restart) vtk_series->resume(snapshot);
+  }
+  // Writes the VTK files of snapshot `number` (nullopt: the final state), one domain's
+  // samples at a time, under temporary names until vtk_series->commit().
+  auto write_vtk_files = [&](std::optional<std::size_t> number, const std::function<bool()>& stop) {
+    vtk_series->begin(number, t, stop);
+    for (std::size_t k = 0; k < domains_.size(); ++k) vtk_series->add(k, samples(k));
+  };
 
   if (opt.write_files) {
     // What a stop would cost, so that a user can bound it (run.stop_writes).
@@ -451,10 +494,13 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
     if (opt.write_files) {
       const std::string file = fmt::format("profile_{:04d}.csv", snapshot);
       try {
+        if (vtk_series) write_vtk_files(snapshot, interrupted);
         write_samples_csv(opt.output_dir / file, interrupted);
       } catch (const WriteInterrupted&) {
+        if (vtk_series) vtk_series->abandon();
         return false;
       }
+      if (vtk_series) vtk_series->commit();  // no stop between the profile and its VTK files
       append_profile_index(opt.output_dir, snapshot, file, t, r.steps);
     }
     ++snapshot;
@@ -496,9 +542,10 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
     }
     Real dt = std::numeric_limits<Real>::infinity();
     if (coupling_) {
-      dt = coupling_->stable_dt(cfl);
+      dt = coupling_->stable_dt(cfl);  // reduced over ranks there
     } else {
       for (auto* d : ptrs) dt = std::min(dt, d->stable_dt(cfl));
+      dt = ctx_.comm->min(dt);  // over ranks: exact, the same step for any rank count
     }
     if (!(dt > 0) || !std::isfinite(dt)) {
       r.failure = run_failure(fmt::format("time step collapsed (dt = {})", dt));
@@ -650,6 +697,20 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
       final_csv_error = fmt::format("{}: {}", (opt.output_dir / "final.csv").string(), e.what());
     }
   }
+  // The final state's VTK files, beside final.csv and within the same stop budget.
+  std::optional<std::string> vtk_error;
+  if (vtk_series && write_final && (r.final_csv_written || !stopping)) {
+    try {
+      write_vtk_files(std::nullopt, [&] { return stopping && seconds_since(stop_began) > stop_budget_s; });
+      vtk_series->commit();
+    } catch (const WriteInterrupted&) {
+      vtk_series->abandon();
+      log().warn("the final VTK files were abandoned: not complete {:.1f} s after the stop", stop_budget_s);
+    } catch (const std::exception& e) {
+      vtk_series->abandon();
+      vtk_error = fmt::format("VTK files of the final state: {}", e.what());
+    }
+  }
   if (sums && !r.final_csv_written && stopping && write_final) {
     sums.reset();  // a stop out of time: no second pass over the samples for the norms
   } else if (sums && !r.final_csv_written) {
@@ -660,6 +721,12 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
     ErrorNorms er, eu, ep;
     sums->finish(er, eu, ep);
     r.err_rho = er, r.err_u = eu, r.err_p = ep;
+    if (scene_.dim() > 1) {
+      ErrorNorms ev, ew, evel;
+      sums->finish_velocity(ev, ew, evel);
+      r.err_v = ev, r.err_velocity = evel;
+      if (scene_.dim() > 2) r.err_w = ew;
+    }
   }
   if (coupling_) r.coupling = coupling_->stats();
 
@@ -675,6 +742,7 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
       }
     };
     if (final_csv_error) write_errors.push_back(*final_csv_error);  // final.csv: written above
+    if (vtk_error) write_errors.push_back(*vtk_error);
     nlohmann::json j;
     j["pelton_version"] = PELTON_VERSION_STRING;
     j["scene"] = scene_.file();
@@ -689,6 +757,7 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
     j["stop_writes"] = stop_writes;
     j["final_csv_written"] = r.final_csv_written;
     if (snapshot > 0) j["profiles_index"] = profile_index_name;
+    if (vtk_series && !vtk_series->entries().empty()) j["vtk_collection"] = vtk::collection_name;
     if (r.signal)
       j["interrupted"] = {{"signal", r.signal},
                           {"name", signal_name(r.signal)},
@@ -712,6 +781,10 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
     j["reference"] = scene_.reference_name();
     j["errors"] = nlohmann::json::object();
     if (r.err_rho) j["errors"] = {{"rho", norms_json(*r.err_rho)}, {"u", norms_json(*r.err_u)}, {"p", norms_json(*r.err_p)}};
+    // 2D/3D: every velocity component ("u" stays the x component) and |v - v_ref|.
+    if (r.err_v) j["errors"]["v"] = norms_json(*r.err_v);
+    if (r.err_w) j["errors"]["w"] = norms_json(*r.err_w);
+    if (r.err_velocity) j["errors"]["velocity"] = norms_json(*r.err_velocity);
     j["conservation"] = {{"mass_drift", r.mass_drift},
                          {"momentum_drift", r.momentum_drift},
                          {"mass_initial", t0.mass},

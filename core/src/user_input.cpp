@@ -19,6 +19,7 @@
 #include "pelton/parallel.hpp"
 #include "pelton/scene.hpp"
 #include "pelton/version.hpp"
+#include "pelton/vtk.hpp"
 #include "provenance.hpp"
 
 namespace fs = std::filesystem;
@@ -194,7 +195,7 @@ void check_writable(const fs::path& dir, const fs::path& shown, std::string_view
 
 bool pelton_output_pattern(const std::string& name) {
   return (name.starts_with("profile_") && name.ends_with(".csv")) ||
-         (name.starts_with("checkpoint_") && name.ends_with(".ckpt"));
+         (name.starts_with("checkpoint_") && name.ends_with(".ckpt")) || vtk::is_vtk_output(name);
 }
 
 }  // namespace
@@ -307,33 +308,37 @@ nlohmann::json summary_units(int dim) {
   // Mass and momentum are per unit length or area of the directions a scene leaves out.
   const std::string mass = dim == 3 ? "kg" : dim == 2 ? "kg/m" : "kg/m^2";
   const std::string momentum = dim == 3 ? "kg m/s" : dim == 2 ? "kg/s" : "kg/(m s)";
-  return {{"wall_time_s", "s"},
-          {"wall_time_total_s", "s"},
-          {"end_time", "s"},
-          {"requested_end_time", "s"},
-          {"restarted_from.time", "s"},
-          {"interrupted.time", "s"},
-          {"steps", "1 (count)"},
-          {"points", "1 (count)"},
-          {"cfl", "1"},
-          {"errors.rho", "kg/m^3"},
-          {"errors.u", "m/s"},
-          {"errors.p", "Pa"},
-          {"conservation.mass_drift", "1 (relative)"},
-          {"conservation.momentum_drift", "1 (relative to mass * c0)"},
-          {"conservation.mass_initial", mass},
-          {"conservation.mass_final", mass},
-          {"conservation.momentum_initial", momentum},
-          {"conservation.momentum_final", momentum},
-          {"throughput.point_steps_per_s", "1/s"},
-          {"coupling.seconds", "s"},
-          {"coupling.fraction_of_run", "1"},
-          {"failure.time", "s"},
-          {"failure.last_good_time", "s"},
-          {"failure.x", "m"},
-          {"failure.rho", "kg/m^3"},
-          {"failure.v", "m/s"},
-          {"provenance.scene", "as in the scene file (SI: m, s, kg/m^3, m/s, Pa)"}};
+  nlohmann::json units = {{"wall_time_s", "s"},
+                          {"wall_time_total_s", "s"},
+                          {"end_time", "s"},
+                          {"requested_end_time", "s"},
+                          {"restarted_from.time", "s"},
+                          {"interrupted.time", "s"},
+                          {"steps", "1 (count)"},
+                          {"points", "1 (count)"},
+                          {"cfl", "1"},
+                          {"errors.rho", "kg/m^3"},
+                          {"errors.u", "m/s"},
+                          {"errors.p", "Pa"},
+                          {"conservation.mass_drift", "1 (relative)"},
+                          {"conservation.momentum_drift", "1 (relative to mass * c0)"},
+                          {"conservation.mass_initial", mass},
+                          {"conservation.mass_final", mass},
+                          {"conservation.momentum_initial", momentum},
+                          {"conservation.momentum_final", momentum},
+                          {"throughput.point_steps_per_s", "1/s"},
+                          {"coupling.seconds", "s"},
+                          {"coupling.fraction_of_run", "1"},
+                          {"failure.time", "s"},
+                          {"failure.last_good_time", "s"},
+                          {"failure.x", "m"},
+                          {"failure.rho", "kg/m^3"},
+                          {"failure.v", "m/s"},
+                          {"provenance.scene", "as in the scene file (SI: m, s, kg/m^3, m/s, Pa)"}};
+  // 2D/3D: the norms of the other velocity components and of |v - v_ref|.
+  if (dim >= 2) units["errors.v"] = units["errors.velocity"] = "m/s";
+  if (dim >= 3) units["errors.w"] = "m/s";
+  return units;
 }
 
 }  // namespace detail

@@ -148,7 +148,7 @@ TEST(Cli, ExplainNamesWhatIsLoadedAndWhyAndRunsNothing) {
   const auto c = pelton("run " + kScenes + "shock_tube_coupled.toml --explain");
   ASSERT_EQ(c.code, 0) << c.out;
   for (const char* s : {"because coupling.interpolator.type = \"mls\"", "interpolation weights particles -> fv ghosts",
-                        "cut particles", "MUSCL divided differences (limiter = minmod (MUSCL))"})
+                        "cut particles", "MUSCL differences per thread batch (limiter = minmod (MUSCL))"})
     EXPECT_NE(c.out.find(s), std::string::npos) << s << "\n" << c.out;
   fs::remove_all(dir);
 }

@@ -3,3 +3,6 @@ pelton_add_test(coupling_overlap_test SOURCES overlap_test.cpp LABELS coupling u
 pelton_add_test(coupling_manager_test SOURCES manager_test.cpp LABELS coupling unit)
 # Whole stack: Scene -> Simulation -> CouplingManager with the sph-ale and fv plugins.
 pelton_add_test(coupling_full_stack_test SOURCES full_stack_test.cpp LABELS coupling regression)
+# 2D and 3D through the whole stack (free stream, strip shock tube, conservation); slow
+# under the sanitizers, so only in the Release suite.
+pelton_add_test(coupling_nd_test SOURCES coupled_nd_test.cpp LABELS coupling regression slow)

@@ -45,10 +45,16 @@ TEST_F(FvPlugin, SchemaDocumentsEveryParameterWithItsDefault) {
     EXPECT_GT(spec->doc.size(), 20u) << key;
   }
   EXPECT_TRUE(info.schema.find("cells")->required);
+  EXPECT_TRUE(info.schema.find("cells")->scalar_ok);
+  EXPECT_TRUE(info.schema.find("cells")->integral);
+  EXPECT_TRUE(info.schema.find("region")->table_form);
+  EXPECT_TRUE(info.schema.find("stretching")->scalar_ok);
   EXPECT_EQ(info.schema.find("riemann")->default_type, "linearized");
   EXPECT_EQ(std::get<std::string>(*info.schema.find("limiter")->default_value), "minmod");
-  EXPECT_EQ(std::get<Real>(*info.schema.find("stretching")->default_value), 1.0);
+  EXPECT_NE(info.schema.find("stretching")->doc.find("default 1"), std::string::npos);
   EXPECT_NE(info.schema.find("stretching")->doc.find("centre"), std::string::npos);
+  EXPECT_EQ(info.doc.find("1D finite"), std::string::npos) << info.doc;
+  EXPECT_NE(info.doc.find("3D"), std::string::npos) << info.doc;
 }
 
 TEST_F(FvPlugin, ValidSceneHasNoDiagnostics) {
@@ -96,28 +102,110 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"UnknownKey", "cells = 10\ncell = 3", 3, 1, "unknown key domains.fv.cell"}),
     [](const auto& p) { return std::string(p.param.name); });
 
-TEST_F(FvPlugin, TwoDimensionalSceneIsRefusedAtTheSolverKey) {
-  const std::string text = R"([run]
+/// A 2D (or 3D) channel along x, periodic across; append the body of [domains.fv].
+std::string channel(int dim) {
+  const bool three = dim == 3;
+  return fmt::format(R"([run]
 end_time = 1.0e-5
-dimension = 2
+dimension = {}
 [geometry]
-lower = [0.0, 0.0]
-upper = [1.0, 1.0]
+lower = [0.0, 0.0{}]
+upper = [1.0, 0.2{}]
+[boundary]
+xmin = "transmissive"
+xmax = "transmissive"
+ymin = "periodic"
+ymax = "periodic"{}
 [initial]
-type = "uniform"
+type = "riemann"
+x0 = 0.5
+left = {{ rho = 1100.0 }}
+right = {{ rho = 1000.0 }}
 [domains.fv]
 solver = "fv"
-cells = 10
-)";
-  const auto d = diagnostics(text, reg_);
-  ASSERT_FALSE(d.empty());
-  bool found = false;
-  for (const auto& s : d) found |= s.find("test.toml:9:") != std::string::npos &&
-                                  s.find("domains.fv.solver: fv supports dimension 1 only") != std::string::npos;
-  EXPECT_TRUE(found) << d.front();
+)",
+                     dim, three ? ", 0.0" : "", three ? ", 0.1" : "",
+                     three ? "\nzmin = \"wall\"\nzmax = \"wall\"" : "");
 }
 
-TEST_F(FvPlugin, PeriodicAxisNeedsTheWholeAxis) {
+/// Lines of channel(dim) before the body of [domains.fv] (its keys start on the next line).
+int channel_lines(int dim) {
+  const std::string text = channel(dim);
+  return static_cast<int>(std::count(text.begin(), text.end(), '\n'));
+}
+
+TEST_F(FvPlugin, TwoAndThreeDimensionalBlocksAreValid) {
+  // The last block lies inside the periodic y axis, touching neither face: coupled on all sides.
+  for (const char* body : {"cells = 50", "cells = [50, 10]", "cells = 40\nstretching = 1.01",
+                           "cells = [40, 8]\nstretching = [1.01, 1.0]",
+                           "cells = 20\nregion = { lower = [0.2, 0.0], upper = [0.6, 0.2] }",
+                           "cells = 20\nregion = { lower = [0.2, 0.05], upper = [0.6, 0.15] }"}) {
+    const auto d = diagnostics(channel(2) + body + "\n", reg_);
+    EXPECT_TRUE(d.empty()) << body << ": " << (d.empty() ? "" : d.front());
+  }
+  const auto d3 = diagnostics(channel(3) + "cells = [20, 4, 2]\nstretching = [1.0, 1.0, 1.1]\n", reg_);
+  EXPECT_TRUE(d3.empty()) << (d3.empty() ? "" : d3.front());
+}
+
+struct BadBlock {
+  const char* name;
+  int dim;
+  const char* domain;   ///< body of [domains.fv] (after solver = "fv")
+  int line;             ///< expected line, relative to the first line of the body (1)
+  int column;           ///< expected column
+  const char* message;  ///< expected part of the message
+};
+
+class FvBadBlocks : public FvPlugin, public ::testing::WithParamInterface<BadBlock> {};
+
+TEST_P(FvBadBlocks, AreReportedAtTheirPositionWithTheValueAndTheValidRange) {
+  const auto& c = GetParam();
+  const std::string text = channel(c.dim) + c.domain + "\n";
+  const std::string position = fmt::format("test.toml:{}:{}:", channel_lines(c.dim) + c.line, c.column);
+  const auto d = diagnostics(text, reg_);
+  ASSERT_FALSE(d.empty()) << c.name << ": no error";
+  bool found = false;
+  for (const auto& s : d) found |= s.find(position) != std::string::npos && s.find(c.message) != std::string::npos;
+  std::string all;
+  for (const auto& s : d) all += "\n  " + s;
+  EXPECT_TRUE(found) << c.name << ": expected " << position << " ... " << c.message << "; got" << all;
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Cases, FvBadBlocks,
+    ::testing::Values(
+        BadBlock{"CellsForAnAxisThatDoesNotExist", 2, "cells = [50, 10, 10]", 1, 9,
+                 "domains.fv.cells = [50, 10, 10] has 3 entries, but the scene is 2D: there is no axis after y; give "
+                 "one entry per axis (x, y) or a single number"},
+        BadBlock{"CellsMissingAnAxis", 3, "cells = [50, 10]", 1, 9,
+                 "domains.fv.cells = [50, 10] has 2 entries, so axis z is missing (the scene is 3D)"},
+        BadBlock{"CellsNotIntegers", 2, "cells = [50, 10.5]", 1, 14, "expected an integer"},
+        BadBlock{"CellsZeroAlongY", 2, "cells = [50, 0]", 1, 14, "is out of range"},
+        BadBlock{"StretchingForAnAxisThatDoesNotExist", 2, "cells = 50\nstretching = [1.0, 1.0, 1.1]", 2, 14,
+                 "domains.fv.stretching = [1, 1, 1.1] has 3 entries, but the scene is 2D"},
+        BadBlock{"StretchingMissingAnAxis", 3, "cells = 20\nstretching = [1.1]", 2, 14,
+                 "domains.fv.stretching = [1.1] has 1 entry, so axis y is missing (the scene is 3D)"},
+        BadBlock{"AbsurdGradingAlongY", 2, "cells = [10, 1000]\nstretching = [1.0, 1.5]", 2, 14,
+                 "over 1000 cells along y gives a largest/smallest cell size ratio"},
+        BadBlock{"OneDimensionalRegionIn2D", 2, "cells = 50\nregion = [0.2, 0.6]", 2, 10,
+                 "domains.fv.region = [0.2, 0.6] is the 1D form; in 2D give the block as a table"},
+        BadBlock{"BlockOutsideTheDomain", 2,
+                 "cells = 20\nregion = { lower = [0.2, 0.0], upper = [1.2, 0.2] }", 2, 40,
+                 "domains.fv.region.upper = [1.2, 0.2] lies outside the global domain along x: it must be within [0, 1]"},
+        BadBlock{"BlockOfZeroSize", 2, "cells = 20\nregion = { lower = [0.4, 0.0], upper = [0.4, 0.2] }", 2, 40,
+                 "domains.fv.region.upper = [0.4, 0.2] must be above lower = [0.4, 0] along x (the block would have "
+                 "zero size)"},
+        BadBlock{"RegionCornerMissingAnAxis", 2, "cells = 20\nregion = { lower = [0.2], upper = [0.6, 0.2] }", 2, 20,
+                 "domains.fv.region.lower = [0.2] has 1 entry, so axis y is missing"},
+        BadBlock{"PeriodicAxisReachedButNotSpanned", 2,
+                 "cells = 20\nregion = { lower = [0.0, 0.05], upper = [1.0, 0.2] }", 2, 20,
+                 "the y axis is periodic and the FV region reaches its upper face, so it must span the whole axis "
+                 "[0, 0.2] (it covers [0.05, 0.2])"},
+        BadBlock{"RegionTableWithUnknownKey", 2, "cells = 20\nregion = { lower = [0.0, 0.0], uper = [1.0, 0.2] }", 2,
+                 32, "unknown key domains.fv.region.uper; did you mean 'upper'?"}),
+    [](const auto& p) { return std::string(p.param.name); });
+
+TEST_F(FvPlugin, RegionReachingOneEndOfAPeriodicAxisMustSpanIt) {
   const std::string text = R"([run]
 end_time = 1.0e-5
 [boundary]
@@ -137,6 +225,37 @@ region = [0.2, 1.0]
 }
 
 // ---- full stack --------------------------------------------------------------------------
+
+TEST_F(FvPlugin, ChannelIn2DAnd3DRunsAndEveryRowIsTheShockTube) {
+  for (int dim : {2, 3}) {
+    const std::string body = dim == 2 ? "cells = 400\n" : "cells = [200, 4, 2]\n";
+    const auto r = run_scene(channel(dim) + body, {{"run.end_time", "1.0e-4"}}, reg_);
+    ASSERT_EQ(r.result.exit_code, 0) << dim << "D";
+    const auto& s = r.samples.front().second;
+    const std::size_t nx = dim == 2 ? 400 : 200, rows = dim == 2 ? 80 : 8;
+    ASSERT_EQ(s.size(), nx * rows);
+    ASSERT_TRUE(s.is_block());
+    EXPECT_EQ(s.faces[0].size(), nx + 1);
+    EXPECT_EQ(s.faces[1].size(), (dim == 2 ? rows : 4) + 1);
+    // Every row is the same tube (the initial state does not depend on y or z), and its
+    // plateau is the exact star state.
+    const auto D = static_cast<std::size_t>(dim);
+    Real dev = 0, across = 0;
+    for (std::size_t l = 0; l < s.size(); ++l) {
+      const std::size_t i = l % nx;
+      across = std::max(across, std::abs(s.rho[l] - s.rho[i]));
+      for (std::size_t k = 1; k < D; ++k) across = std::max(across, std::abs(s.v[l * D + k]));
+      const Real x = s.x[l * D];
+      if (x > 0.5 - 1609.7 * 1e-4 + 0.05 && x < 0.5 + 1609.9 * 1e-4 - 0.05)
+        dev = std::max(dev, std::abs(s.rho[l] - kRhoStar) / kRhoStar);
+    }
+    std::printf("[ %dD channel ] %zu cells, %zu steps: plateau dev %.2e, rows differ by %.2e, mass drift %.1e\n", dim,
+                s.size(), r.result.steps, dev, across, r.result.mass_drift);
+    EXPECT_LT(dev, 1e-3);
+    EXPECT_EQ(across, 0.0);
+    EXPECT_LT(std::abs(r.result.mass_drift), 1e-10);
+  }
+}
 
 Real plateau_deviation(const pelton::Samples& s, Real t) {
   // Between the rarefaction tail and the shock (docs/theory.md §9.1 values), 0.05 m inside.

@@ -3,6 +3,7 @@
 // numerics tests do not depend on the Riemann plugins), a run loop over pelton::Integrator
 // and error norms against exact solutions.
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <functional>
 #include <memory>
@@ -95,12 +96,54 @@ inline std::unique_ptr<pelton::fv::FvDomain> make_domain(std::size_t cells, cons
                                                          std::shared_ptr<const pelton::RiemannSolver> rs = {},
                                                          std::optional<std::pair<Real, Real>> region = {}) {
   pelton::fv::FvConfig cfg;
+  cfg.cells = {cells, 1, 1};
+  if (region) {
+    pelton::Box b = ctx.bounds;
+    b.lower[0] = region->first;
+    b.upper[0] = region->second;
+    cfg.region = b;
+  }
+  cfg.stretching = {stretching, stretching, stretching};
+  cfg.limiter = lim;
+  return std::make_unique<pelton::fv::FvDomain>(cfg, ctx, rs ? std::move(rs) : rusanov());
+}
+
+/// A context on the box [lower, upper] in `dim` dimensions with boundary type faces[f] on
+/// face f (2d lower, 2d + 1 upper of axis d).
+inline pelton::Context box_context(int dim, std::array<Real, 3> lower, std::array<Real, 3> upper,
+                                   std::array<pelton::BoundaryType, 6> faces, pelton::InitialState init) {
+  pelton::Context ctx;
+  ctx.dim = dim;
+  ctx.eos = water();
+  ctx.bounds.lower = lower;
+  ctx.bounds.upper = upper;
+  for (std::size_t f = 0; f < 6; ++f) ctx.boundaries[f].type = faces[f];
+  ctx.initial = std::move(init);
+  ctx.domain_name = "fv";
+  return ctx;
+}
+
+/// The same boundary type on every face.
+inline std::array<pelton::BoundaryType, 6> all_faces(pelton::BoundaryType t) { return {t, t, t, t, t, t}; }
+
+inline std::unique_ptr<pelton::fv::FvDomain> make_block(std::array<std::size_t, 3> cells, const pelton::Context& ctx,
+                                                        pelton::Limiter lim = pelton::Limiter::minmod,
+                                                        std::array<Real, 3> stretching = {1.0, 1.0, 1.0},
+                                                        std::optional<pelton::Box> region = {},
+                                                        std::shared_ptr<const pelton::RiemannSolver> rs = {}) {
+  pelton::fv::FvConfig cfg;
   cfg.cells = cells;
-  cfg.lower = region ? region->first : ctx.bounds.lower[0];
-  cfg.upper = region ? region->second : ctx.bounds.upper[0];
+  cfg.region = region;
   cfg.stretching = stretching;
   cfg.limiter = lim;
   return std::make_unique<pelton::fv::FvDomain>(cfg, ctx, rs ? std::move(rs) : rusanov());
+}
+
+/// One step of `d` with the given dt (no stable_dt): for comparisons at equal steps.
+inline std::optional<pelton::StepFailure> step(pelton::Integrator& integ, pelton::Domain& d, Real t, Real dt) {
+  pelton::Domain* doms[] = {&d};
+  const std::string names[] = {"fv"};
+  return integ.step(doms, names, t, dt);
 }
 
 struct RunStats {

@@ -255,7 +255,7 @@ TEST(HostileOverride, EveryBadOverrideExitsTwoWithItsDiagnostic) {
       {"d\xc3\xa9.x=1", "--set: error: override key 'd\xc3\xa9.x': 'd\xc3\xa9' may only contain letters"},
       {"run.end_time.x=1", "--set run.end_time.x: error: cannot set run.end_time.x: run.end_time is float"},
       {"domains.sph.particles=1000000000000", "--set domains.sph.particles: error: domains.sph.particles = 1000000000000 needs about "},
-      {"domains.fv.cells=nan", "--set domains.fv.cells: error: domains.fv.cells: expected an integer, got float nan"},
+      {"domains.fv.cells=nan", "--set domains.fv.cells: error: domains.fv.cells = nan: expected an integer"},
       {"domains.fv.region=[0.6, 0.4]", "--set domains.fv.region: error: domains.fv.region = [0.6, 0.4] must have lower < upper"},
       {"fluid.rho0=1e308", "--set fluid.rho0: error: fluid: the Tait stiffness B"},
       {"domains=[]", "--set domains: error: domains: expected a table of named domains, got array []"},

@@ -1,7 +1,8 @@
-# Exact reference solutions (core/src/exact.cpp), the Riemann solver plugins
+# Exact reference solutions (core/src/exact.cpp: Riemann, simple waves, acoustic pulse,
+# Taylor-Green), the Riemann solver plugins
 # (plugins/riemann/*) through the registry, and the Riemann conformance checks
 # (core/src/conformance_riemann.cpp) against deliberately broken solvers.
-pelton_add_test(riemann_exact_tests SOURCES exact_solutions_test.cpp LABELS riemann exact)
+pelton_add_test(riemann_exact_tests SOURCES exact_solutions_test.cpp acoustic_pulse_test.cpp LABELS riemann exact)
 
 pelton_add_test(riemann_solver_tests SOURCES riemann_plugins_test.cpp conformance_mutants_test.cpp
                 LABELS riemann conformance)

@@ -2,7 +2,7 @@
 # directly with small test-local kernel and Riemann classes (independent of the other
 # plugins); the plugin tests go through the registry, the scene files and Simulation.
 set(sph_dir "${CMAKE_SOURCE_DIR}/plugins/solvers/sph_ale")
-pelton_add_test(sph_ale_tests SOURCES neighbour_test.cpp sph_ale_test.cpp LABELS sph)
+pelton_add_test(sph_ale_tests SOURCES sph_ale_test.cpp LABELS sph)
 target_include_directories(sph_ale_tests PRIVATE "${sph_dir}" "${CMAKE_CURRENT_SOURCE_DIR}")
 pelton_add_test(sph_convergence_tests SOURCES sph_convergence_test.cpp LABELS sph)
 target_include_directories(sph_convergence_tests PRIVATE "${sph_dir}" "${CMAKE_CURRENT_SOURCE_DIR}")

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "pelton/boundary.hpp"
+#include "pelton/communicator.hpp"
 #include "pelton/eos.hpp"
 #include "pelton/interpolator.hpp"
 #include "pelton/kernel.hpp"
@@ -33,6 +34,9 @@ struct Context {
   std::array<BoundarySpec, 6> boundaries;  ///< faces 2d (lower), 2d+1 (upper)
   InitialState initial;                    ///< initial condition of the scene
   std::string domain_name;                 ///< for solvers: the scene's domain name
+  /// The ranks this run is spread over: reductions, halo exchange, ownership
+  /// (docs/adr/0008-core-point-and-mesh-layer.md). Serial unless a driver sets another.
+  std::shared_ptr<Communicator> comm = serial_communicator();
   /// Creates a nested component (kernel, riemann, ...) from its validated Params; the
   /// returned object keeps its plugin library loaded.
   std::function<std::shared_ptr<void>(Category, const Params&)> create;
@@ -48,6 +52,14 @@ struct Totals {
   std::array<Real, 3> momentum{0, 0, 0};
 };
 
+/// This rank's totals summed over all ranks (Communicator::sum: exact, so the order of
+/// the ranks does not matter; one rank: unchanged, to the bit).
+[[nodiscard]] inline Totals sum_over_ranks(const Communicator& comm, const Totals& t) {
+  std::array<Real, 4> v{t.mass, t.momentum[0], t.momentum[1], t.momentum[2]};
+  comm.sum(std::span<Real>(v));
+  return {v[0], {v[1], v[2], v[3]}};
+}
+
 /// Points of a domain for output and error norms.
 struct Samples {
   int dim = 1;
@@ -55,7 +67,14 @@ struct Samples {
   std::vector<Real> weight;  ///< volume each point represents in norms (0: not counted)
   std::vector<Real> rho, p;
   std::vector<Real> v;  ///< n * dim
+  /// The point's own volume (particles: w; cells: V) where it differs from `weight`
+  /// (a coupled particle's norm weight is its uncovered part w_bar); empty: equal to weight.
+  std::vector<Real> volume;
+  /// A Cartesian block: the cell faces along each axis (faces[d].size() = cells along d + 1),
+  /// the points being its cells with x fastest. All empty for a point set (particles).
+  std::array<std::vector<Real>, 3> faces;
   [[nodiscard]] std::size_t size() const { return rho.size(); }
+  [[nodiscard]] bool is_block() const { return !faces[0].empty(); }
 };
 
 /// One block of memory a domain holds, for `pelton run --explain`.

@@ -69,7 +69,8 @@ class SamplesCsvWriter {
 
 /// Pelton's own output file names in a run folder: final.csv, summary.json,
 /// failed_state.csv, profiles.csv (the snapshot index), profile_NNNN.csv,
-/// checkpoint_NNNNNNNNN.ckpt and their temporaries (.tmp.NAME.PID).
+/// checkpoint_NNNNNNNNN.ckpt, the VTK files (vtk::is_vtk_output(): NAME_NNNN.vtp/.vtr,
+/// NAME_final.vtp/.vtr, snapshots.pvd) and their temporaries (.tmp.NAME.PID).
 [[nodiscard]] bool is_pelton_output(std::string_view file_name);
 /// The N of profile_NNNN.csv, if `file_name` is one.
 [[nodiscard]] std::optional<std::size_t> profile_number(std::string_view file_name);

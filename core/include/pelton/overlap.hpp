@@ -12,6 +12,7 @@
 #include <cstddef>
 #include <vector>
 
+#include "pelton/layer/cell_grid.hpp"
 #include "pelton/types.hpp"
 
 namespace pelton::overlap {
@@ -49,10 +50,9 @@ Real intersection(const AaBox<D>& a, const AaBox<D>& b, Vec<D>* centroid = nullp
   return measure;
 }
 
-/// Uniform bins over a set of fixed boxes (FV cells), for finding the cells that
-/// intersect a query box without visiting all of them. Each cell is stored in the bin of
-/// its centre; bins are at least as wide as the widest cell, so a query only has to
-/// widen its box by half that width to see every cell it intersects.
+/// The FV cells of the overlap, for finding the cells that intersect a query box without
+/// visiting all of them: the core's box search (layer::BoxGrid: cells binned by centre,
+/// bins at least as wide as the widest cell), plus the intersection measure and centroid.
 template <int D>
 class CellBins {
  public:
@@ -67,37 +67,11 @@ class CellBins {
         cells_[l].lo[d] = lower[l * D + d];
         cells_[l].hi[d] = upper[l * D + d];
       }
-    if (n == 0) return;
-    bounds_ = cells_[0];
-    Vec<D> widest = Vec<D>::Zero();
-    for (const auto& c : cells_) {
-      bounds_.lo = bounds_.lo.cwiseMin(c.lo);
-      bounds_.hi = bounds_.hi.cwiseMax(c.hi);
-      widest = widest.cwiseMax(c.hi - c.lo);
-    }
-    half_widest_ = 0.5 * widest;
-    // About one cell per bin for a uniform mesh, capped so that a degenerate mesh (one
-    // huge cell among tiny ones) cannot ask for an absurd bin count.
-    const Real cap = std::pow(static_cast<Real>(4 * n + 16), 1.0 / D);
-    std::size_t total = 1;
+    grid_.build(n, lower, upper);
     for (int d = 0; d < D; ++d) {
-      const Real extent = bounds_.hi[d] - bounds_.lo[d];
-      const Real want = widest[d] > 0 ? std::floor(extent / widest[d]) : 1.0;
-      nbin_[d] = static_cast<std::size_t>(std::clamp(want, 1.0, cap));
-      bin_size_[d] = extent > 0 ? extent / static_cast<Real>(nbin_[d]) : 1.0;
-      total *= nbin_[d];
+      bounds_.lo[d] = grid_.lower()[d];
+      bounds_.hi[d] = grid_.upper()[d];
     }
-    start_.assign(total + 1, 0);
-    std::vector<std::size_t> bin_of(n);
-    for (std::size_t l = 0; l < n; ++l) {
-      const Vec<D> centre = 0.5 * (cells_[l].lo + cells_[l].hi);
-      bin_of[l] = flat(bin_coords(centre));
-      ++start_[bin_of[l] + 1];
-    }
-    for (std::size_t b = 0; b < total; ++b) start_[b + 1] += start_[b];
-    order_.resize(n);
-    std::vector<std::size_t> fill(start_.begin(), start_.end() - 1);
-    for (std::size_t l = 0; l < n; ++l) order_[fill[bin_of[l]]++] = l;
   }
 
   [[nodiscard]] std::size_t size() const { return cells_.size(); }
@@ -105,49 +79,21 @@ class CellBins {
   /// Bounding box of all cells.
   [[nodiscard]] const AaBox<D>& bounds() const { return bounds_; }
 
-  /// Calls f(l, V, centroid) for every cell l whose intersection with q has V > 0.
+  /// Calls f(l, V, centroid) for every cell l whose intersection with q has V > 0, in the
+  /// bin order of the search (callers sum in this order).
   template <class F>
   void for_each_intersecting(const AaBox<D>& q, F&& f) const {
-    if (cells_.empty()) return;
-    for (int d = 0; d < D; ++d)
-      if (q.hi[d] <= bounds_.lo[d] || q.lo[d] >= bounds_.hi[d]) return;
-    const auto lo = bin_coords(q.lo - half_widest_);
-    const auto hi = bin_coords(q.hi + half_widest_);
-    std::array<std::size_t, 3> b{lo[0], D > 1 ? lo[1] : 0, D > 2 ? lo[2] : 0};
-    for (b[2] = D > 2 ? lo[2] : 0; b[2] <= (D > 2 ? hi[2] : 0); ++b[2])
-      for (b[1] = D > 1 ? lo[1] : 0; b[1] <= (D > 1 ? hi[1] : 0); ++b[1])
-        for (b[0] = lo[0]; b[0] <= hi[0]; ++b[0]) {
-          const std::size_t k = flat(b);
-          for (std::size_t s = start_[k]; s < start_[k + 1]; ++s) {
-            const std::size_t l = order_[s];
-            Vec<D> c;
-            const Real v = intersection<D>(q, cells_[l], &c);
-            if (v > 0) f(l, v, c);
-          }
-        }
+    grid_.for_each_candidate(q.lo.data(), q.hi.data(), [&](std::size_t l) {
+      Vec<D> c;
+      const Real v = intersection<D>(q, cells_[l], &c);
+      if (v > 0) f(l, v, c);
+    });
   }
 
  private:
-  [[nodiscard]] std::array<std::size_t, 3> bin_coords(const Vec<D>& x) const {
-    std::array<std::size_t, 3> b{0, 0, 0};
-    for (int d = 0; d < D; ++d) {
-      const Real s = std::floor((x[d] - bounds_.lo[d]) / bin_size_[d]);
-      b[d] = static_cast<std::size_t>(std::clamp(s, 0.0, static_cast<Real>(nbin_[d] - 1)));
-    }
-    return b;
-  }
-  [[nodiscard]] std::size_t flat(const std::array<std::size_t, 3>& b) const {
-    std::size_t k = 0;
-    for (int d = D - 1; d >= 0; --d) k = k * nbin_[d] + b[d];
-    return k;
-  }
-
   std::vector<AaBox<D>> cells_;
   AaBox<D> bounds_;
-  Vec<D> half_widest_ = Vec<D>::Zero();
-  std::array<std::size_t, 3> nbin_{1, 1, 1};
-  Vec<D> bin_size_ = Vec<D>::Ones();
-  std::vector<std::size_t> start_, order_;
+  layer::BoxGrid<D> grid_;
 };
 
 /// Result of cutting particles by one or more non-overlapping cell sets.

@@ -45,8 +45,12 @@ struct ErrorNorms {
 struct ErrorNormSums {
   Real wsum = 0;
   ErrorNorms rho, u, p;
+  /// 2D/3D: the y and z velocity components, and |v - v_ref| (every component at once).
+  ErrorNorms v, w, velocity;
   void add(const Samples& s, const ReferenceSolution& ref, Real t, const Tait& eos);
   void finish(ErrorNorms& rho_out, ErrorNorms& u_out, ErrorNorms& p_out) const;
+  /// v, w and |v - v_ref| normalised like finish() (meaningful in 2D/3D; w in 3D).
+  void finish_velocity(ErrorNorms& v_out, ErrorNorms& w_out, ErrorNorms& velocity_out) const;
 };
 
 struct RunResult {
@@ -57,6 +61,9 @@ struct RunResult {
   double wall_time_s = 0;
   std::optional<StepFailure> failure;
   std::optional<ErrorNorms> err_rho, err_u, err_p;
+  /// 2D/3D: the y (and 3D: z) velocity component, and |v - v_ref| (summary.json errors.v,
+  /// errors.w, errors.velocity); empty in 1D.
+  std::optional<ErrorNorms> err_v, err_w, err_velocity;
   Real mass_drift = 0, momentum_drift = 0;
   std::size_t points = 0;
   std::optional<CouplingStats> coupling;

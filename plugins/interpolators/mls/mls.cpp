@@ -5,7 +5,7 @@
 #include <string>
 #include <vector>
 
-#include "source_grid.hpp"
+#include "pelton/layer/cell_grid.hpp"
 
 namespace pelton::interpolators {
 namespace {
@@ -33,7 +33,18 @@ SparseWeights build_mls(const InterpolationSources& src, std::size_t m, const Re
   // f(x) = a_0 = e_0 . M^-1 sum_j w_j W_j p_j f_j: docs/theory.md §7.5.
   using B = Basis<D, Order>;
   using Matrix = Eigen::Matrix<Real, B::size, B::size>;
-  const SourceGrid grid(src);
+  // The sources in reach of a target: the core's reach search (pelton/layer/cell_grid.hpp).
+  if (src.kernel == nullptr) throw std::invalid_argument("interpolator: no kernel given");
+  const Real support = src.kernel->support();
+  std::vector<Real> reach(src.n);
+  for (std::size_t j = 0; j < src.n; ++j) reach[j] = support * src.h[j];
+  const layer::ReachGrid<D> grid = [&] {
+    try {
+      return layer::ReachGrid<D>(src.x, src.n, reach.data());
+    } catch (const std::invalid_argument&) {
+      throw std::invalid_argument("interpolator: non-finite source position");
+    }
+  }();
   SparseWeights out;
   out.offset.reserve(m + 1);
   std::vector<std::size_t> nb;

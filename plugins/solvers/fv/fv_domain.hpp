@@ -1,53 +1,70 @@
 #pragma once
-// One-dimensional finite-volume domain (docs/theory.md §3, paper eq. 7): conserved cell averages
-// (rho, rho u), MUSCL reconstruction of the primitive (rho, u) with two ghost layers and a
-// slope limiter, batched Riemann calls over the faces (one per right-hand side, one per
-// thread's slice of faces above solve_in_slices()'s threshold).
+// Finite-volume domain on a Cartesian block in 1, 2 or 3 dimensions (docs/theory.md §3,
+// paper eq. 7): conserved cell averages (rho, rho v), MUSCL reconstruction of the
+// primitives (rho, v_0 .. v_{D-1}) dimension by dimension with two ghost layers per face
+// and a slope limiter, batched Riemann calls over the faces of each axis.
 //
-// Mesh: `cells` cells covering [lower, upper]. With stretching r != 1 the mesh is graded
-// symmetrically about the centre of the region: cell sizes grow by the factor r per cell
-// from the middle outwards (r > 1 refines the centre, r < 1 refines both ends), so the
-// mesh is its own mirror image. With an even number of cells the two middle cells are equal.
+// Mesh: a pelton::layer::CartesianBlock (core/include/pelton/layer/cartesian_block.hpp):
+// `cells[d]` cells along axis d covering [lower_d, upper_d], each axis uniform or graded
+// symmetrically about its middle with `stretching[d]` (graded_faces(): sizes grow by the
+// factor r per cell from the middle outwards, r > 1 refines the centre, r < 1 both ends).
+// Cells are numbered with x fastest.
 //
-// Ghost cells: two per side, mirror images of the first two interior cells (positions and
-// widths), or periodic images. Their values come from
-//   - the scene's boundary condition (pelton::ghost_state) at a face on the global boundary,
-//   - the other end of the region for a periodic axis (the region must span the axis),
+// Ghost cells: two layers per face, no corners (a dimension-by-dimension stencil needs
+// none), mirror images of the first two interior cells along the face normal (positions
+// and widths), or periodic images. Their values come from
+//   - the scene's boundary condition at a face on the global boundary: pelton::ghost_state
+//     for the normal velocity component and rho, the tangential components copied (so a
+//     wall is a free-slip wall),
+//   - the other end of the block on a periodic axis (a block that reaches one face of a
+//     periodic axis must span it; a block inside it is coupled on both sides),
 //   - the coupling manager (set_ghost_values) at a face inside the global domain; until
 //     set_ghost_values is first called those ghosts are transmissive (mirrored copies), so a
-//     standalone FV region inside the domain behaves as an open pipe.
-// coupled_ghost_positions() lists the coupled ghosts in ascending x: lower side outer then
-// inner, upper side inner then outer (2 per coupled face); set_ghost_values uses that order.
+//     standalone region inside the domain behaves as an open pipe.
+// coupled_ghost_positions() lists the coupled ghosts face by face (faces 2d lower, 2d + 1
+// upper of axis d, in increasing face number, only the coupled ones); within a face, layer
+// by layer in ascending coordinate along the normal (lower face: outer layer then inner;
+// upper face: inner then outer), and within a layer the face's cells in transverse order
+// (the other axes, lowest fastest: CartesianBlock::transverse_base). In 1D: ascending x,
+// two per coupled face. set_ghost_values(rho (m), v (m * D, interleaved)) uses that order.
 //
-// State layout (structure of arrays): [rho_0 .. rho_{n-1}, (rho u)_0 .. (rho u)_{n-1}].
+// State layout (structure of arrays): [rho (n) | rho v_0 (n) | ... | rho v_{D-1} (n)];
+// in 1D [rho | rho u].
+#include <array>
 #include <cstddef>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <span>
 #include <string>
 #include <vector>
 
 #include "pelton/domain.hpp"
+#include "pelton/layer/cartesian_block.hpp"
 #include "pelton/limiter.hpp"
 #include "pelton/riemann.hpp"
 
 namespace pelton::fv {
 
+using layer::graded_faces;
+
 struct FvConfig {
-  std::size_t cells = 100;
-  Real lower = 0.0;  ///< region along x
-  Real upper = 1.0;
-  Real stretching = 1.0;
+  std::array<std::size_t, 3> cells{100, 1, 1};  ///< per axis (entries beyond the dimension ignored)
+  std::optional<Box> region;                    ///< default: the whole global domain
+  std::array<Real, 3> stretching{1.0, 1.0, 1.0};
   Limiter limiter = Limiter::minmod;
 };
 
-/// Cell faces x_0 < ... < x_n of the graded mesh described above.
-std::vector<Real> graded_faces(std::size_t cells, Real lower, Real upper, Real stretching);
+/// Cells per axis of a block over `region` with `cells_x` cells along x: along the other axes
+/// round(L_d / dx) (at least 1) with dx = L_x / cells_x, so the spacing is L_d / count (as
+/// the SPH lattice, plugins/solvers/sph_ale/sph_ale.hpp make_lattice).
+[[nodiscard]] std::array<std::size_t, 3> block_cells(int dim, const Box& region, std::size_t cells_x);
 
 class FvDomain final : public Domain, public MeshCoupling {
  public:
-  /// ctx.dim must be 1; the region must lie inside ctx.bounds (validated by the plugin's
-  /// checker; violated preconditions throw std::invalid_argument here).
+  /// ctx.dim must be 1, 2 or 3; the region must lie inside ctx.bounds and span every
+  /// periodic axis whose faces it reaches (validated by the plugin's checker; violated
+  /// preconditions throw std::invalid_argument here).
   FvDomain(const FvConfig& cfg, const Context& ctx, std::shared_ptr<const RiemannSolver> riemann);
 
   // Domain
@@ -61,81 +78,127 @@ class FvDomain final : public Domain, public MeshCoupling {
   [[nodiscard]] Samples samples() const override;
   [[nodiscard]] std::optional<Failure> check() const override;
   [[nodiscard]] MeshCoupling* mesh_coupling() override { return this; }
-  [[nodiscard]] std::vector<MemoryUse> memory() const override {
-    const bool muscl = limiter_ != Limiter::none;
-    return {
-        {"state (rho, rho u)", capacity_bytes(state_), "always"},
-        {"geometry: faces, centres, volumes, spacings", capacity_bytes(faces_, centres_, volumes_, inv_volumes_, xe_, half_, dinv_),
-         "always"},
-        {"primitives with 2 ghosts per side", capacity_bytes(re_, ue_), "always"},
-        {"face states and fluxes", capacity_bytes(rl_, ul_, rr_, ur_, s_, fm_, fp_), "always"},
-        {"MUSCL divided differences", capacity_bytes(dr_, du_),
-         muscl ? "limiter = " + std::string(limiter_names[static_cast<int>(limiter_)]) + " (MUSCL)"
-               : "not allocated: limiter = none"},
-        {"coupled ghosts (positions, values)", capacity_bytes(coupled_positions_, coupled_rho_, coupled_u_),
-         coupled_positions_.empty() ? "not allocated: no face of the region inside the global domain"
-                                    : "faces of the region inside the global domain"},
-    };
-  }
+  [[nodiscard]] std::vector<MemoryUse> memory() const override;
 
   // MeshCoupling
-  [[nodiscard]] Box region() const override;
+  [[nodiscard]] Box region() const override { return block_.region(); }
   [[nodiscard]] std::size_t count() const override { return n_; }
-  [[nodiscard]] std::span<const Real> centres() const override { return centres_; }
-  [[nodiscard]] std::span<const Real> volumes() const override { return volumes_; }
+  [[nodiscard]] std::span<const Real> centres() const override;
+  [[nodiscard]] std::span<const Real> volumes() const override { return block_.volumes(); }
   [[nodiscard]] std::span<const Real> lower_faces() const override;
   [[nodiscard]] std::span<const Real> upper_faces() const override;
-  [[nodiscard]] std::span<const Real> densities() const override;
+  [[nodiscard]] std::span<const Real> densities() const override { return {state_.data(), n_}; }
   [[nodiscard]] std::span<const Real> velocities() const override;
-  [[nodiscard]] std::span<const Real> coupled_ghost_positions() const override {
-    return coupled_positions_;
-  }
+  [[nodiscard]] std::span<const Real> coupled_ghost_positions() const override { return coupled_positions_; }
   void set_ghost_values(std::span<const Real> rho, std::span<const Real> v) override;
 
+  [[nodiscard]] int dim() const { return dim_; }
+  [[nodiscard]] const layer::CartesianBlock& block() const { return block_; }
   [[nodiscard]] Limiter limiter() const { return limiter_; }
   [[nodiscard]] const RiemannSolver& riemann() const { return *riemann_; }
 
  private:
-  enum class SideKind { boundary, periodic, coupled };
-  struct Side {
-    SideKind kind = SideKind::boundary;
-    BoundarySpec spec;           ///< for SideKind::boundary
-    int face = 0;                ///< global face number (0 lower, 1 upper)
+  enum class FaceKind { boundary, periodic, coupled };
+  struct Face {
+    FaceKind kind = FaceKind::boundary;
+    BoundarySpec spec;           ///< for FaceKind::boundary
     std::size_t coupled_at = 0;  ///< first index into the coupled ghost arrays
   };
+  /// A piece of an axis sweep: `width` neighbouring lines along the axis (1 along x, where a
+  /// line is contiguous; up to 128 side by side along y and z, where the lines are), faces
+  /// f0 .. f0 + faces - 1 of each, which update the cells f0 .. f0 + faces - 2 between them.
+  struct Segment {
+    std::size_t base = 0;    ///< cell of the first line with index 0 along the axis
+    std::size_t t0 = 0;      ///< transverse index of the first line (for the ghost layers)
+    std::size_t f0 = 0;      ///< first face along the axis
+    std::size_t faces = 0;   ///< at least 2
+    std::size_t width = 1;   ///< lines side by side
+    std::size_t offset = 0;  ///< first face of the segment in its batch
+  };
+  /// The segments of one axis, grouped into batches (one Riemann call each). Fixed by the
+  /// geometry: the same for any number of threads.
+  struct Sweep {
+    std::vector<Segment> segments;
+    std::vector<std::size_t> batches;  ///< batch b: segments [batches[b], batches[b + 1])
+  };
+  /// Per-thread work arrays of a batch (no allocation in a step).
+  struct Work {
+    std::size_t ext_stride = 0, face_stride = 0, plane_stride = 0, dd_stride = 0;
+    std::vector<Real> ext;            ///< (1 + D) rows of extended primitives (along x)
+    std::vector<const Real*> planes;  ///< (1 + D) lists of planes (along y, z)
+    std::vector<Real> dd;             ///< (1 + D) blocks of divided differences
+    std::vector<Real> rl, rr;   ///< face densities
+    std::vector<Real> vl, vr;   ///< D blocks of face velocities (component k at k * face_stride)
+    std::vector<Real> s, fm, fp;
+    std::size_t failed_batch = RiemannResult::none;
+    Failure failure;
+  };
 
+  template <int D>
+  void init_state(const Context& ctx);
+  template <int D>
+  void update_primitives();
   void fill_ghosts(Real t);
-  template <Limiter L>
-  void reconstruct();
+  template <int D>
+  [[nodiscard]] std::optional<Failure> rhs_d(Real t, std::span<Real> dudt);
+  template <int D, Limiter L>
+  [[nodiscard]] std::optional<Failure> sweep(int axis, Real* dudt);
+  template <int D, Limiter L, bool Line>
+  void sweep_batch(int axis, std::size_t b, Work& w, Real* dudt) const;
+  template <int D>
+  void gather(int axis, const Segment& sg, Work& w) const;
+  template <int D>
+  void plane_pointers(int axis, const Segment& sg, Work& w) const;
+  template <int D>
+  void record_failure(int axis, std::size_t b, std::size_t local, Work& w) const;
+  template <int D>
+  [[nodiscard]] Real stable_dt_d(Real cfl) const;
   [[nodiscard]] Real sound_speed(Real rho) const;
+  template <int D>
+  [[nodiscard]] bool state_ok() const;
+  void build_sweep(int axis);
+  void build_interleaved() const;
+  [[nodiscard]] Real* ghost(int face, int var, std::size_t layer) {
+    return ghosts_[static_cast<std::size_t>(face)].data() + (static_cast<std::size_t>(var) * 2 + layer) * ghost_m(face);
+  }
+  [[nodiscard]] const Real* ghost(int face, int var, std::size_t layer) const {
+    return ghosts_[static_cast<std::size_t>(face)].data() + (static_cast<std::size_t>(var) * 2 + layer) * ghost_m(face);
+  }
+  [[nodiscard]] std::size_t ghost_m(int face) const { return block_.face_cells(face / 2); }
+  /// Primitive v: 0 = rho (the conserved density itself), 1 + k = v_k.
+  [[nodiscard]] const Real* prim(int v) const {
+    return v == 0 ? state_.data() : prim_.data() + static_cast<std::size_t>(v - 1) * n_;
+  }
 
+  int dim_;
   std::size_t n_;
   Tait eos_;
   Limiter limiter_;
   std::shared_ptr<const RiemannSolver> riemann_;
-  Real lower_, upper_;
-  Side sides_[2];
+  std::array<Face, 6> faces_{};
+  layer::CartesianBlock block_;
 
-  // Geometry (fixed).
-  std::vector<Real> faces_;    ///< n + 1
-  std::vector<Real> centres_;  ///< n
-  std::vector<Real> volumes_;  ///< n
-  std::vector<Real> inv_volumes_;
-  Real dx_min_ = 0;
-  // Extended arrays over 2 ghosts + n cells + 2 ghosts: ext index j = cell index + 2.
-  std::vector<Real> xe_;     ///< centres
-  std::vector<Real> half_;   ///< half widths
-  std::vector<Real> dinv_;   ///< 1 / (xe[j+1] - xe[j]), n + 3 entries
-  std::vector<Real> re_, ue_;  ///< primitive rho, u (interior part = current primitives)
-  // Work arrays (no allocation in a step).
-  std::vector<Real> dr_, du_;  ///< divided differences, n + 3
-  std::vector<Real> rl_, ul_, rr_, ur_, s_, fm_, fp_;  ///< per face, n + 1
+  // Per axis, over the extended index (2 ghosts, the cells, 2 ghosts).
+  std::array<std::vector<Real>, 3> half_;  ///< half widths, cells + 4
+  std::array<std::vector<Real>, 3> dinv_;  ///< 1 / (x_{e+1} - x_e), cells + 3
+  std::array<Sweep, 3> sweeps_;
+  std::vector<Work> work_;  ///< one per thread
 
-  std::vector<Real> state_;  ///< 2 n
+  std::vector<Real> state_;  ///< (1 + D) n conserved
+  std::vector<Real> prim_;   ///< D n primitive velocities v_0, .., v_{D-1} (rho: the first block of state_)
+  std::vector<Real> vint_;   ///< n * D interleaved velocities (D > 1; in 1D the v_0 block)
+  /// Per face 2d + side: (1 + D) variables x 2 layers x face_cells(d), variable-major.
+  std::array<std::vector<Real>, 6> ghosts_;
 
-  std::vector<Real> coupled_positions_;
-  std::vector<Real> coupled_rho_, coupled_u_;
+  std::vector<Real> coupled_positions_;  ///< m * D
+  std::vector<Real> coupled_rho_;        ///< m
+  std::vector<Real> coupled_v_;          ///< m * D
   bool coupled_set_ = false;
+
+  // Interleaved cell geometry for the coupling (D > 1), built on first use (the coupling
+  // manager asks for it; a standalone run never does).
+  mutable std::once_flag interleaved_once_;
+  mutable std::vector<Real> centres_i_, lower_i_, upper_i_;
 };
 
 }  // namespace pelton::fv

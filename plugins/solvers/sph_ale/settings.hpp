@@ -1,0 +1,99 @@
+#pragma once
+// Parameters of the sph-ale solver: settings, the initial particle lattice and the checks
+// a schema cannot express (sph_ale_plugin.cpp and the validator use them).
+#include <algorithm>
+#include <array>
+#include <cstddef>
+#include <limits>
+#include <optional>
+#include <string>
+#include <utility>
+
+#include "pelton/boundary.hpp"
+#include "pelton/domain.hpp"
+#include "pelton/limiter.hpp"
+#include "pelton/types.hpp"
+
+namespace pelton::sph {
+
+enum class Transport { lagrangian, eulerian, prescribed };
+
+struct Settings {
+  Index particles = 100;  ///< along x; other axes get the same spacing (rounded to fit)
+  Transport transport = Transport::lagrangian;
+  std::array<Real, 3> transport_velocity{0, 0, 0};  ///< prescribed: constant v0
+  Real h_over_dx = 2.0;
+  Limiter limiter = Limiter::minmod;
+  bool renormalise = false;
+  /// Verlet skin of the neighbour list, in units of the support radius (0: new cell
+  /// search at every stage). Results do not depend on it.
+  Real skin = 0.15;
+};
+
+/// Initial particle lattice: `particles` along x (spacing dx = Lx / particles); along the
+/// other axes round(L/dx) particles (at least 1) with spacing L/count, so the lattice
+/// fills the box exactly. Particles sit at the centres of their lattice cells.
+struct Lattice {
+  std::array<Index, 3> count{1, 1, 1};
+  std::array<Real, 3> spacing{1, 1, 1};
+  /// Saturates at the largest Index instead of overflowing (absurd scenes are refused
+  /// on this number, so it must not wrap around to a small one).
+  [[nodiscard]] Index total(int dim) const {
+    Index t = 1;
+    for (int d = 0; d < dim; ++d)
+      if (__builtin_mul_overflow(t, count[d], &t)) return std::numeric_limits<Index>::max();
+    return t;
+  }
+};
+
+inline Lattice make_lattice(int dim, const Box& b, Index particles) {
+  Lattice l;
+  const Real dx = (b.upper[0] - b.lower[0]) / static_cast<Real>(particles);
+  for (int d = 0; d < dim; ++d) {
+    const Real len = b.upper[d] - b.lower[d];
+    // llround of a ratio beyond the Index range is undefined: clamp it first.
+    const Real ratio = std::clamp<Real>(len / dx, 1.0, 0.5 * static_cast<Real>(std::numeric_limits<Index>::max()));
+    l.count[d] = d == 0 ? particles : std::max<Index>(1, std::llround(ratio));
+    l.spacing[d] = len / static_cast<Real>(l.count[d]);
+  }
+  return l;
+}
+
+/// Parameter problems a schema cannot express: (key, message) of the first one.
+/// `support` is the kernel support radius in units of h.
+inline std::optional<std::pair<std::string, std::string>> validate(const Settings& s, const Context& ctx,
+                                                                   Real support,
+                                                                   std::size_t velocity_entries) {
+  if (ctx.dim < 1 || ctx.dim > 3)
+    return std::pair{std::string("particles"), std::string("dimension must be 1, 2 or 3")};
+  if (s.transport == Transport::prescribed && velocity_entries == 0)
+    return std::pair{std::string("transport"),
+                     "transport = \"prescribed\" needs transport_velocity (one entry per dimension)"};
+  if (s.transport == Transport::prescribed && velocity_entries != static_cast<std::size_t>(ctx.dim))
+    return std::pair{std::string("transport_velocity"), "transport_velocity needs one entry per dimension (" +
+                                                            std::to_string(ctx.dim) + "), got " +
+                                                            std::to_string(velocity_entries)};
+  if (s.transport != Transport::prescribed && velocity_entries > 0)
+    return std::pair{std::string("transport_velocity"),
+                     std::string("transport_velocity is only used with transport = \"prescribed\"")};
+  const Lattice l = make_lattice(ctx.dim, ctx.bounds, s.particles);
+  const Real h = s.h_over_dx * l.spacing[0];
+  const Real radius = support * h;
+  if (static_cast<double>(l.total(ctx.dim)) >= 4.0e9)
+    return std::pair{std::string("particles"), std::string("too many particles (limit 4e9)")};
+  static const char* axis = "xyz";
+  for (int d = 0; d < ctx.dim; ++d) {
+    const Real len = ctx.bounds.upper[d] - ctx.bounds.lower[d];
+    if (ctx.boundaries[static_cast<std::size_t>(2 * d)].type == BoundaryType::periodic && len < 3.0 * radius)
+      return std::pair{std::string("particles"),
+                       std::string("periodic ") + axis[d] + " axis of length " + std::to_string(len) +
+                           " is shorter than 3 kernel supports (" + std::to_string(3.0 * radius) +
+                           "); use more particles or a smaller h_over_dx"};
+  }
+  return std::nullopt;
+}
+
+/// Loops shorter than this stay serial: starting the threads would cost more.
+inline constexpr std::size_t parallel_min = 10000;
+
+}  // namespace pelton::sph
