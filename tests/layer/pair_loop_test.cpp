@@ -110,12 +110,13 @@ void expect_serial_sums(const Problem<D>& pb, std::size_t block_failure_at = sta
           }
           return bad;
         },
-        [&](std::size_t k, std::size_t i, std::size_t j, std::size_t o, const Scratch& s, bool j_owned) {
+        [&](std::size_t k, std::size_t i, std::size_t j, std::size_t o, const Scratch& s, auto to_j) {
           EXPECT_EQ(i, pb.pairs.i[k]);
           EXPECT_EQ(j, pb.pairs.j[k]);
           EXPECT_EQ(s.value[o], pb.value[k]);
-          EXPECT_EQ(j_owned, pb.pairs.j[k] < pb.owned);
-          return pelton::layer::PairTerms<Terms>{pb.term_i(k), j_owned ? pb.term_j(k) : Terms{}};
+          EXPECT_EQ(to_j.owned(), pb.pairs.j[k] < pb.owned);
+          if (to_j.owned()) to_j(pb.term_j(k));
+          return pb.term_i(k);
         });
     EXPECT_EQ(failed, std::min(block_failure_at, pb.pairs.size())) << threads << " threads";
     for (std::size_t p = 0; p < pb.owned; ++p) {
@@ -179,8 +180,9 @@ TEST(LayerOrderedScatter, NestedInAParallelRegionGivesTheSameSums) {
     (void)scatter.run(
         index, pb.pairs.i, pb.pairs.j, sink, [](Scratch&) {},
         [](std::size_t, std::size_t, Scratch&) { return static_cast<std::size_t>(-1); },
-        [&](std::size_t k, std::size_t, std::size_t, std::size_t, const Scratch&, bool j_owned) {
-          return pelton::layer::PairTerms<Terms>{pb.term_i(k), j_owned ? pb.term_j(k) : Terms{}};
+        [&](std::size_t k, std::size_t, std::size_t, std::size_t, const Scratch&, auto to_j) {
+          if (to_j.owned()) to_j(pb.term_j(k));
+          return pb.term_i(k);
         });
   };
   run(ref_a, ref_b);
