@@ -14,6 +14,8 @@ foreach(b IN LISTS PELTON_BENCHMARKS)
   pelton_target_warnings(${b})
   add_dependencies(${b} pelton_all_plugins)
 endforeach()
+# bench_dispatch compiles the solvers' header-only fluxes inline, to compare with the plugins.
+target_include_directories(bench_dispatch PRIVATE "${CMAKE_SOURCE_DIR}/plugins")
 
 add_custom_target(bench_smoke
   COMMAND bench_dispatch --benchmark_min_time=0.01 "--benchmark_filter=/n:1000$"

@@ -5,9 +5,10 @@
 // §4.2 and §4.4, on N = 1e3 .. 1e5 interfaces of water states around rho0 (|u| <= 60 m/s,
 // moving interfaces |s| <= 40 m/s, a few supersonic rays). Kernel: `wendland-c2`
 // evaluate() (W and dW/dr) on N distances in [0, 2.05 h), 1D, against an inline Wendland
-// C2 (docs/theory.md §8.2). The inline references repeat the formulas operation for
-// operation, so the outputs must agree bit for bit; each benchmark checks that before
-// timing. The summary prints plugin time / inline time (target: <= 1.05).
+// C2 (docs/theory.md §8.2). The inline references are the same operations (the solvers'
+// pointwise fluxes compiled here; the kernel written out), so the outputs must agree bit
+// for bit; each benchmark checks that before timing. The summary prints plugin time /
+// inline time (target: <= 1.05).
 // The linearized plugin has a vectorised batch (riemann/linearized/linearized.hpp) that
 // the one-interface-at-a-time inline loop does not: its ratio measures that, not
 // dispatch; HLL's ratio is the dispatch measure.
@@ -26,6 +27,7 @@
 #include "bench_support.hpp"
 #include "pelton/kernel.hpp"
 #include "pelton/riemann.hpp"
+#include "riemann/linearized/linearized.hpp"
 
 namespace {
 
@@ -34,61 +36,30 @@ using pelton::Tait;
 
 // ---- inline references ----------------------------------------------------------------
 
-struct Flux {
-  Real mass, momentum;
-  bool ok;
-};
-
-/// Linearised acoustic solver, averaged variant: Z_bar = rho_bar c_bar,
-/// u_E = u_bar - (p_R - p_L)/(2 Z_bar), p_E = p_bar - Z_bar (u_R - u_L)/2, rho_E = rho(p_E)
-/// (Newton from the tangent at L, as the plugin does);
-/// the state on the ray xi = s is L for s < u_L - c_L, R for s > u_R + c_R, else E.
-inline Flux linearized_flux(const Tait& eos, Real rho_l, Real u_l, Real rho_r, Real u_r, Real s) {
-  const Real p_l = eos.pressure(rho_l), p_r = eos.pressure(rho_r);
-  const Real c_l = eos.sound_speed(rho_l), c_r = eos.sound_speed(rho_r);
-  const Real du = u_r - u_l;
-  const Real z = 0.25 * (rho_l + rho_r) * (c_l + c_r);
-  const Real u_e = 0.5 * (u_l + u_r) - (p_r - p_l) / (2.0 * z);
-  const Real p_e = 0.5 * (p_l + p_r) - 0.5 * z * du;
-  if (s < u_l - c_l) {
-    const Real m = rho_l * (u_l - s);
-    return {m, m * u_l + p_l, true};
-  }
-  if (s > u_r + c_r) {
-    const Real m = rho_r * (u_r - s);
-    return {m, m * u_r + p_r, true};
-  }
-  if (!(p_e > -eos.B())) return {0.0, -eos.B(), false};
-  const Real rho_e = eos.density_near(p_e, pelton::Tait::density_taylor(eos.gamma, rho_l, p_l, c_l, p_e));
-  const Real m = rho_e * (u_e - s);
-  return {m, m * u_e + p_e, true};
-}
-
-/// HLL with Davis speeds in the frame of the interface (F -> F - s U, S -> S - s), the
-/// speeds clamped at 0 so that the supersonic cases reduce to F_L or F_R.
-inline Flux hll_flux(const Tait& eos, Real rho_l, Real u_l, Real rho_r, Real u_r, Real s) {
-  const Real c_l = eos.sound_speed(rho_l), c_r = eos.sound_speed(rho_r);
-  const Real m_l = rho_l * (u_l - s), m_r = rho_r * (u_r - s);
-  const Real f_l = m_l * u_l + eos.pressure(rho_l);
-  const Real f_r = m_r * u_r + eos.pressure(rho_r);
-  const Real sl = std::min(std::min(u_l - c_l, u_r - c_r) - s, 0.0);
-  const Real sr = std::max(std::max(u_l + c_l, u_r + c_r) - s, 0.0);
-  const Real inv = 1.0 / (sr - sl);
-  const Real mass = (sr * m_l - sl * m_r + sl * sr * (rho_r - rho_l)) * inv;
-  const Real momentum = (sr * f_l - sl * f_r + sl * sr * (rho_r * u_r - rho_l * u_l)) * inv;
-  return {mass, momentum, true};
-}
-
-template <Flux (*F)(const Tait&, Real, Real, Real, Real, Real)>
-[[gnu::noinline]] std::size_t solve_inline(const Tait& eos, const pelton::RiemannBatch& b) {
+/// The solvers' own pointwise fluxes compiled here, one interface at a time: the same
+/// operations as behind the plugin boundary, without it. `linearized`: the plugin's
+/// flux() (riemann/linearized/linearized.hpp: acoustic star state, blended into the
+/// two-rarefaction solution below p_E = -B/4, docs/theory.md §4.2; the inputs include such
+/// strong rarefactions); `hll`: the core's hll_flux(), which the hll plugin calls.
+template <class PointFlux>
+[[gnu::noinline]] std::size_t solve_pointwise_inline(const PointFlux& flux, const pelton::RiemannBatch& b) {
   std::size_t failed = std::numeric_limits<std::size_t>::max();
   for (std::size_t i = 0; i < b.n; ++i) {
-    const Flux f = F(eos, b.rho_l[i], b.u_l[i], b.rho_r[i], b.u_r[i], b.s[i]);
+    const pelton::RiemannFlux f = flux(pelton::RiemannState{b.rho_l[i], b.u_l[i]}, pelton::RiemannState{b.rho_r[i], b.u_r[i]}, b.s[i]);
     b.mass_flux[i] = f.mass;
     b.momentum_flux[i] = f.momentum;
     if (!f.ok && failed == std::numeric_limits<std::size_t>::max()) failed = i;
   }
   return failed;
+}
+
+std::size_t linearized_inline(const Tait& eos, const pelton::RiemannBatch& b) {
+  const pelton::riemann::Linearized<pelton::riemann::AcousticVariant::averaged> solver(eos);
+  return solve_pointwise_inline([&](auto l, auto r, Real s) { return solver.flux(l, r, s); }, b);
+}
+
+std::size_t hll_inline(const Tait& eos, const pelton::RiemannBatch& b) {
+  return solve_pointwise_inline([&](auto l, auto r, Real s) { return pelton::hll_flux(eos, l, r, s); }, b);
 }
 
 /// Wendland C2, W = sigma_d / h^d f(q): 1D f = (1 - q/2)^3 (1.5 q + 1), sigma = 5/8;
@@ -242,7 +213,7 @@ void register_all() {
     const char* name;
     InlineSolve solve;
   };
-  for (const R& r : {R{"linearized", &solve_inline<linearized_flux>}, R{"hll", &solve_inline<hll_flux>}}) {
+  for (const R& r : {R{"linearized", &linearized_inline}, R{"hll", &hll_inline}}) {
     for (const bool plugin : {true, false}) {
       const std::string bname = fmt::format("riemann/{}/{}", r.name, plugin ? "plugin" : "inline");
       auto* b = benchmark::RegisterBenchmark(bname.c_str(), [r, plugin](benchmark::State& st) {

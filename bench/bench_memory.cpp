@@ -14,7 +14,10 @@
 // memory/*-run measure a whole `pelton run` instead: Simulation::run to an end time of
 // about ten steps, writing final.csv, summary.json and (at the end) nothing else, into a
 // temporary folder. Its peak is what a user's run needs; `over_stepping` is its ratio to
-// the stepping figure of the same size (the output phase must not copy the state).
+// the three-step figure of the same size, and `over_run_stepping` its ratio to the same run
+// without output files (write_files = false: the run loop's own stepping level, with the
+// start of each step it keeps for a rollback, and no output phase). The output phase
+// streams the samples in pieces and must not copy the state: over_run_stepping <= 1.1.
 // No OpenMP thread team exists in this process when it forks (nothing here runs a
 // parallel region in the parent), so the children may use OpenMP freely.
 #include <benchmark/benchmark.h>
@@ -52,7 +55,7 @@ double status_kib(const char* field) {
 
 /// A whole run of the scene (about ten steps, then its outputs) in `dir`.
 double whole_run(const std::string& scene, const std::string& key, std::int64_t n, const std::filesystem::path& dir,
-                 std::vector<pelton::Override> extra) {
+                 std::vector<pelton::Override> extra, bool files) {
   // dt ~ cfl h / c ~ 5e-4 / n s for the 1 m tubes: 4e-3 / n is about ten steps.
   const std::string end_time = fmt::format("{:.6g}", 4e-3 / static_cast<double>(n));
   extra.push_back({key, std::to_string(n)});
@@ -62,15 +65,16 @@ double whole_run(const std::string& scene, const std::string& key, std::int64_t 
   pelton::RunOptions opt;
   opt.output_dir = dir;
   opt.progress = false;
+  opt.write_files = files;
   const pelton::RunResult r = sim.run(opt);
   if (r.exit_code != 0) throw std::runtime_error(fmt::format("whole run exited {}", r.exit_code));
   return static_cast<double>(r.points);
 }
 
 /// Runs the scene with `n` points in a child process and returns its memory use: three
-/// steps (the stepping level) or, with `run`, a whole run with its outputs.
+/// steps (the stepping level) or, with `run`, a whole run, with its output files or not.
 Usage measure(const std::string& scene, const std::string& key, std::int64_t n, bool run = false,
-              const std::vector<pelton::Override>& extra = {}) {
+              const std::vector<pelton::Override>& extra = {}, bool files = true) {
   int fd[2];
   if (pipe(fd) != 0) return {};
   std::fflush(stdout);
@@ -85,7 +89,7 @@ Usage measure(const std::string& scene, const std::string& key, std::int64_t n, 
       if (run) {
         const auto dir = std::filesystem::temp_directory_path() /
                          fmt::format("pelton_bench_memory_{}_{}", static_cast<long>(getpid()), n);
-        u.points = whole_run(scene, key, n, dir, extra);
+        u.points = whole_run(scene, key, n, dir, extra, files);
         u.peak_rss = pelton::bench::peak_rss_bytes();
         std::filesystem::remove_all(dir);
       } else {
@@ -145,6 +149,12 @@ void memory_benchmark(benchmark::State& state, const std::string& scene, const s
     const Usage st = measure(scene, key, n, false, extra);
     const Usage& st_small = small[{layout, false}];
     if (st.ok && st_small.ok) state.counters["over_stepping"] = per_point(u, s) / per_point(st, st_small);
+    static std::map<std::string, Usage> small_quiet;  // the small run without files, per layout
+    if (!small_quiet.count(layout)) small_quiet[layout] = measure(scene, key, small_n, true, extra, false);
+    const Usage quiet = measure(scene, key, n, true, extra, false);
+    const Usage& quiet_small = small_quiet[layout];
+    if (quiet.ok && quiet_small.ok)
+      state.counters["over_run_stepping"] = per_point(u, s) / per_point(quiet, quiet_small);
   }
 }
 
@@ -184,9 +194,12 @@ void summary(const pelton::bench::CollectingReporter& rep) {
     auto it = r.counters.find("bytes_per_point");
     auto peak = r.counters.find("peak_rss_MiB");
     auto over = r.counters.find("over_stepping");
+    auto over_run = r.counters.find("over_run_stepping");
+    std::string ratios;
+    if (over != r.counters.end()) ratios += fmt::format("   {:.3f} x 3 steps", over->second);
+    if (over_run != r.counters.end()) ratios += fmt::format("   {:.3f} x the run without files (target <= 1.1)", over_run->second);
     if (it != r.counters.end() && peak != r.counters.end())
-      std::printf("  %-44s %8.0f B/point   peak RSS %.1f MiB%s\n", name.c_str(), it->second, peak->second,
-                  over == r.counters.end() ? "" : fmt::format("   {:.3f} x stepping", over->second).c_str());
+      std::printf("  %-44s %8.0f B/point   peak RSS %.1f MiB%s\n", name.c_str(), it->second, peak->second, ratios.c_str());
   }
 }
 

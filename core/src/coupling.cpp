@@ -568,30 +568,49 @@ Totals CouplingManager::totals() const {
   return sum_over_ranks(*I.comm, tot);
 }
 
-Samples CouplingManager::samples(const std::string& domain) const {
+namespace {
+/// Points [begin, end) of a domain's samples (whole: the faces too), from the domain.
+Samples domain_samples(const Domain& d, std::optional<std::pair<std::size_t, std::size_t>> range) {
+  return range ? d.sample_range(range->first, range->second) : d.samples();
+}
+}  // namespace
+
+Samples CouplingManager::samples(const std::string& domain) const { return samples_of(domain, std::nullopt); }
+
+Samples CouplingManager::sample_range(const std::string& domain, std::size_t begin, std::size_t end) const {
+  return samples_of(domain, std::pair{begin, end});
+}
+
+Samples CouplingManager::samples_of(const std::string& domain,
+                                    std::optional<std::pair<std::size_t, std::size_t>> range) const {
   const auto& I = *impl_;
+  const std::size_t begin = range ? range->first : 0;
   if (I.particles && I.particles->name == domain) {
-    Samples s = I.particles->domain->samples();
+    Samples s = domain_samples(*I.particles->domain, range);
     if (I.meshes.empty()) return s;
     const auto& c = I.current_cut();
-    if (s.size() != c.w_bar.size() || s.weight.size() != s.size())
+    if (begin + s.size() > c.w_bar.size() || s.weight.size() != s.size() || (!range && s.size() != c.w_bar.size()))
       throw std::logic_error(fmt::format(
-          "coupling: samples of particle domain '{}' have {} points ({} weights) but it has {} "
+          "coupling: samples of particle domain '{}' have {} points ({} weights) from {} but it has {} "
           "particles",
-          domain, s.size(), s.weight.size(), c.w_bar.size()));
+          domain, s.size(), s.weight.size(), begin, c.w_bar.size()));
     s.volume = std::move(s.weight);  // the particles' own volumes, for output
-    s.weight = c.w_bar;
+    const auto at = c.w_bar.begin() + static_cast<std::ptrdiff_t>(begin);
+    s.weight.assign(at, at + static_cast<std::ptrdiff_t>(s.size()));
     return s;
   }
   for (const auto& m : I.meshes)
     if (m.name == domain) {
-      Samples s = m.domain->samples();
+      Samples s = domain_samples(*m.domain, range);
       const auto v = m.mesh->volumes();
-      if (s.size() == v.size()) s.weight.assign(v.begin(), v.end());
+      if (begin + s.size() <= v.size()) {
+        const auto at = v.begin() + static_cast<std::ptrdiff_t>(begin);
+        s.weight.assign(at, at + static_cast<std::ptrdiff_t>(s.size()));
+      }
       return s;
     }
   for (std::size_t k = 0; k < I.all_names.size(); ++k)
-    if (I.all_names[k] == domain) return I.all_domains[k]->samples();
+    if (I.all_names[k] == domain) return domain_samples(*I.all_domains[k], range);
   throw std::invalid_argument("CouplingManager::samples: no domain named '" + domain + "'");
 }
 

@@ -59,6 +59,12 @@ std::optional<StepFailure> Integrator::step(std::span<Domain* const> domains,
     const Real t_after = t + (s + 1 < all.size() ? all[s + 1].c : 1.0) * dt;
     if (before_stage) before_stage(ts);
     for (std::size_t d = 0; d < nd; ++d) {
+      if (stop_ && stop_()) {
+        StepFailure f{d < names.size() ? names[d] : "", Failure{"step abandoned at a stop request"}};
+        f.has_point = f.has_state = false;
+        f.abandoned = true;
+        return f;
+      }
       if (auto f = domains[d]->rhs(ts, k_[d])) return StepFailure{d < names.size() ? names[d] : "", *f};
     }
     for (std::size_t d = 0; d < nd; ++d) {

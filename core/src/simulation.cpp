@@ -55,6 +55,10 @@ nlohmann::json failure_json(const StepFailure& f, std::size_t step, Real t) {
   return j;
 }
 
+/// Wall time per step (s) above which the run loop keeps the start of each step as a whole
+/// checkpoint in memory, so that a stop may abandon a step in progress (Simulation::run).
+constexpr double kKeepCheckpointAfter = 0.25;
+
 std::string signal_name(int sig) {
   switch (sig) {
     case SIGINT:
@@ -305,14 +309,27 @@ Samples Simulation::samples(std::size_t k) const {
   return coupling_ ? coupling_->samples(n) : d->samples();
 }
 
+Samples Simulation::sample_range(std::size_t k, std::size_t begin, std::size_t end) const {
+  const auto& [n, d] = domains_.at(k);
+  return coupling_ ? coupling_->sample_range(n, begin, end) : d->sample_range(begin, end);
+}
+
+void Simulation::for_each_sample_piece(const std::function<void(std::size_t, const Samples&)>& f) const {
+  for (std::size_t k = 0; k < domains_.size(); ++k) {
+    const std::size_t n = domains_[k].second->points();
+    for (std::size_t b = 0; b < n; b += kSamplePiece) f(k, sample_range(k, b, std::min(n, b + kSamplePiece)));
+  }
+}
+
 void Simulation::write_samples_csv(const std::filesystem::path& file, const std::function<bool()>& stop,
                                    ErrorNormSums* norms, Real t) const {
   SamplesCsvWriter csv(file, stop);
-  for (std::size_t k = 0; k < domains_.size(); ++k) {
-    const Samples s = samples(k);  // one domain at a time: never a copy of every domain
+  // Piece by piece, in point order: the same bytes and the same norm sums (added in the
+  // same order) as the whole domain at once, in the memory of a piece.
+  for_each_sample_piece([&](std::size_t k, const Samples& s) {
     if (norms) norms->add(s, scene_.reference(), t, ctx_.eos);
     csv.add(domains_[k].first, s);
-  }
+  });
   csv.commit();
 }
 
@@ -329,17 +346,28 @@ Totals Simulation::totals() const {
 
 Checkpoint Simulation::checkpoint(const CheckpointClock& clock) const {
   Checkpoint c;
-  c.pelton_version = PELTON_VERSION_STRING;
-  c.scene_file = scene_.file();
-  c.scene = scene_values(scene_);
-  c.plugins = registry_.loaded_plugin_versions();
+  checkpoint_into(c, clock);
+  return c;
+}
+
+void Simulation::checkpoint_into(Checkpoint& c, const CheckpointClock& clock) const {
+  if (c.scene.empty()) {  // what does not change during a run, once
+    c.pelton_version = PELTON_VERSION_STRING;
+    c.scene_file = scene_.file();
+    c.scene = scene_values(scene_);
+    c.plugins = registry_.loaded_plugin_versions();
+  }
   c.clock = clock;
-  for (const auto& [n, d] : domains_) {
-    const auto u = d->state();
-    c.domains.push_back({n, d->method(), std::vector<Real>(u.begin(), u.end()), d->checkpoint_extra()});
+  c.domains.resize(domains_.size());
+  for (std::size_t k = 0; k < domains_.size(); ++k) {
+    const auto& [n, d] = domains_[k];
+    auto& cd = c.domains[k];
+    cd.name = n;
+    cd.method = d->method();
+    assign_parallel(cd.state, d->state());  // into the memory it already has
+    cd.extra = d->checkpoint_extra();
   }
   if (coupling_) c.coupling = coupling_->checkpoint();
-  return c;
 }
 
 void Simulation::restore(const Checkpoint& c) {
@@ -467,7 +495,8 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
         stop_writes == "all"         ? fmt::format("a checkpoint (~{}), final.csv (~{}) and summary.json", bytes_text(ck), bytes_text(csv))
         : stop_writes == "checkpoint" ? fmt::format("a checkpoint (~{}) and summary.json", bytes_text(ck))
                                       : std::string("summary.json only");
-    log().info("a stop by SIGINT/SIGTERM ends the current step and writes {} (run.stop_writes = \"{}\")", what,
+    log().info("a stop by SIGINT/SIGTERM ends the current step (abandons it at its next stage if steps take over "
+               "{} s) and writes {} (run.stop_writes = \"{}\")", kKeepCheckpointAfter, what,
                stop_writes);
   }
 
@@ -509,16 +538,51 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
   for (const auto& [n, d] : domains_)
     if (auto f = d->check()) r.failure = StepFailure{n, *f};
 
-  // State vectors at the start of the current step: a failing step is rolled back to
-  // them, so that final.csv holds the last good state and nothing already computed is lost.
+  // Wall time of the longest step: a signal arriving during a step is seen only after it
+  // (or after a stage of it, below), so the stop's budget is counted from that much
+  // before the loop ends.
+  double longest_step_s = 0;
+  // The start of the current step, kept so that a failing step is rolled back to it
+  // (final.csv holds the last good state and nothing already computed is lost): the state
+  // vectors. Once a step has taken longer than kKeepCheckpointAfter, the whole checkpoint
+  // in memory instead (states, neighbour-list references, coupling geometry: restoring it
+  // is a restart), so that a stop can abandon the step in progress at its next stage and
+  // still write a checkpoint that restarts bit for bit. The copy costs the same order as
+  // the state copy otherwise made, and is small against such steps.
   std::vector<std::vector<Real>> last_good(ptrs.size());
+  std::optional<Checkpoint> good_checkpoint;
   Real t_good = 0;
   auto save_good = [&] {
-    for (std::size_t k = 0; k < ptrs.size(); ++k) {
-      assign_parallel(last_good[k], ptrs[k]->state());
+    if (longest_step_s > kKeepCheckpointAfter) {
+      last_good = {};
+      CheckpointClock k = clock;
+      k.steps = r.steps;
+      if (!good_checkpoint) good_checkpoint.emplace();
+      checkpoint_into(*good_checkpoint, k);
+    } else {
+      for (std::size_t k = 0; k < ptrs.size(); ++k) assign_parallel(last_good[k], ptrs[k]->state());
     }
     t_good = t;
   };
+  // Rolls the domains back to the start of the step; false if there is nothing to roll to.
+  auto roll_back = [&]() -> bool {
+    if (good_checkpoint) {
+      restore(*good_checkpoint);
+      return true;
+    }
+    bool done = false;
+    for (std::size_t k = 0; k < ptrs.size(); ++k) {
+      auto u = ptrs[k]->state();
+      if (u.size() == last_good[k].size()) {
+        std::copy(last_good[k].begin(), last_good[k].end(), u.begin());
+        ptrs[k]->state_changed(t_good);
+        done = true;
+      }
+    }
+    return done;
+  };
+  // Only a step that started from a kept checkpoint is abandoned.
+  integrator.set_stop([&] { return good_checkpoint.has_value() && interrupted(); });
   save_good();
 
   // A snapshot due at the checkpoint's time (a stop came while it was being written).
@@ -527,9 +591,6 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
     else r.signal = ctl.interrupt->load();
   }
   Real dt_max = 0, dt_last = 0;  // stable steps of this segment, for the failure diagnostic
-  // Wall time of the longest step: a signal arriving during a step is seen only after it,
-  // so the stop's budget is counted from that much before the loop ends.
-  double longest_step_s = 0;
   while (!r.failure && !r.signal && t < end_time - t_tol) {
     const auto step_began = Clock::now();
     if (interrupted()) {
@@ -556,6 +617,13 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
     dt = std::min(dt, end_time - t);
     std::optional<StepFailure> f =
         coupling_ ? coupling_->advance(integrator, t, dt, cfl) : integrator.step(ptrs, names, t, dt);
+    if (f && f->abandoned) {
+      // A stop during a long step: back to its start, which the stop then writes.
+      roll_back();
+      r.abandoned_step = true;
+      r.signal = ctl.interrupt->load();
+      break;
+    }
     if (f) {
       r.failure = f;
       break;
@@ -567,8 +635,8 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
       if (auto bad = ptrs[k]->check()) r.failure = StepFailure{names[k], *bad};
     }
     if (r.failure) break;
-    save_good();
     longest_step_s = std::max(longest_step_s, seconds_since(step_began));
+    save_good();
     // At most one snapshot and one checkpoint per step, whatever the intervals; the next
     // times are computed, not found by repeated addition (which stalls below the spacing
     // of doubles at t).
@@ -597,7 +665,9 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
   const auto stop_began = Clock::now();
   // A stop ends within 5 s of the signal (docs/checkpoints.md): final.csv gets what is left
   // of 4.5 s after the step the signal may have waited for (at least 0.5 s).
-  const double stop_budget_s = std::max(0.5, 4.5 - longest_step_s);
+  // An abandoned step made the signal wait for one stage at most.
+  const double waited_s = r.abandoned_step ? longest_step_s / integrator.stages() : longest_step_s;
+  const double stop_budget_s = std::max(0.5, 4.5 - waited_s);
   if (r.signal && !r.failure) {
     // At a step boundary: the current state is a good one, and the run can continue from it.
     try {
@@ -607,6 +677,7 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
     } catch (const std::exception& e) {
       log().error("could not write the checkpoint of the interrupted run: {}", e.what());
     }
+    if (r.abandoned_step) log().info("the step in progress was abandoned: the run ends at its start");
     log().warn("interrupted by {} at t = {:.6g} s, step {}{}", signal_name(r.signal), t, r.steps,
                r.checkpoints.empty() ? "" : "; continue with --restart " + r.checkpoints.back().string());
   }
@@ -649,18 +720,17 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
         log().warn("could not write failed_state.csv: {}", e.what());
       }
     }
-    for (std::size_t k = 0; k < ptrs.size(); ++k) {
-      auto u = ptrs[k]->state();
-      if (u.size() == last_good[k].size()) {
-        std::copy(last_good[k].begin(), last_good[k].end(), u.begin());
-        ptrs[k]->state_changed(t_good);
-        rolled_back = true;
-      }
+    try {
+      rolled_back = roll_back();
+    } catch (const std::exception& e) {
+      log().error("could not roll back to the last good state: {}", e.what());
     }
     if (rolled_back) t = t_good;
     r.end_time = t;
   }
-  last_good = {};  // no longer needed: its memory goes back before the output is written
+  // No longer needed: their memory goes back before the output is written.
+  last_good = {};
+  good_checkpoint.reset();
 
   const Totals t1 = totals();
   r.mass_drift = t0.mass != 0 ? (t1.mass - t0.mass) / t0.mass : t1.mass;
@@ -715,7 +785,7 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
     sums.reset();  // a stop out of time: no second pass over the samples for the norms
   } else if (sums && !r.final_csv_written) {
     sums.emplace();
-    for (std::size_t k = 0; k < domains_.size(); ++k) sums->add(samples(k), scene_.reference(), t, ctx_.eos);
+    for_each_sample_piece([&](std::size_t, const Samples& s) { sums->add(s, scene_.reference(), t, ctx_.eos); });
   }
   if (sums) {
     ErrorNorms er, eu, ep;
@@ -763,7 +833,8 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
                           {"name", signal_name(r.signal)},
                           {"time", t},
                           {"step", r.steps},
-                          {"checkpoint", r.checkpoints.empty() ? "" : r.checkpoints.back().filename().string()}};
+                          {"checkpoint", r.checkpoints.empty() ? "" : r.checkpoints.back().filename().string()},
+                          {"abandoned_step", r.abandoned_step}};
     j["steps"] = r.steps;
     j["end_time"] = t;
     j["requested_end_time"] = end_time;

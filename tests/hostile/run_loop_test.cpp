@@ -329,7 +329,7 @@ TEST(Outputs, SamplesCsvWritesEveryRealAsPrintfSeventeenDigits) {
 TEST(Signals, StartupLogSaysWhatAStopWritesAndHowLarge) {
   const auto dir = temp_dir("stoplog");
   auto r = run_sph(dir, "");
-  EXPECT_NE(r.out.find("a stop by SIGINT/SIGTERM ends the current step and writes a checkpoint (~"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("a stop by SIGINT/SIGTERM ends the current step (abandons it at its next stage if steps take over 0.25 s) and writes a checkpoint (~"), std::string::npos) << r.out;
   r = run_sph(dir, "--set run.stop_writes='summary'");
   EXPECT_NE(r.out.find("writes summary.json only"), std::string::npos) << r.out;
   fs::remove_all(dir);

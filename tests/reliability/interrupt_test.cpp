@@ -1,7 +1,8 @@
 // Interruption: SIGINT / SIGTERM during `pelton run` loses nothing. The run stops at the
-// end of its step with a checkpoint, final.csv and summary.json (status "interrupted"),
-// exits with 128 + signal, and a restart from that checkpoint ends in the same bits as a
-// run that was never interrupted.
+// end of its step (a step over 0.25 s: abandoned at its next stage, back to its start)
+// with a checkpoint, final.csv and summary.json (status "interrupted"), exits with
+// 128 + signal, and a restart from that checkpoint ends in the same bits as a run that was
+// never interrupted.
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -125,6 +126,55 @@ TEST_P(Interrupt, SignalWritesCheckpointAndSummaryAndTheRestartLosesNothing) {
     ASSERT_TRUE(fs::exists(whole / name)) << name;
     EXPECT_EQ(slurp(whole / name), slurp(cut / name)) << name;
   }
+  fs::remove_all(dir);
+}
+
+// The shock tube as a 3D box of 100 x 10 x 10 particles: steps of about half a second on
+// one core (over the 0.25 s from which the run loop keeps each step's start as an
+// in-memory checkpoint), eight steps in all.
+const std::vector<std::string> kLongSteps = {"--set", "run.dimension=3",          "--set", "geometry.lower=[0, 0, 0]",
+                                             "--set", "geometry.upper=[1, 0.1, 0.1]", "--set", "domains.sph.particles=100",
+                                             "--set", "run.end_time=4.4e-5",       "--set", "run.output_every=1e-5"};
+
+std::vector<std::string> long_step_args(const fs::path& out, const std::vector<std::string>& extra = {}) {
+  std::vector<std::string> a = {PELTON_BINARY, "--log-level", "warn", "run", kScene, "--no-progress", "--output", out.string()};
+  a.insert(a.end(), kLongSteps.begin(), kLongSteps.end());
+  a.insert(a.end(), extra.begin(), extra.end());
+  return a;
+}
+
+TEST(InterruptLongStep, SignalAbandonsTheStepInProgressAndTheRestartLosesNothing) {
+  const auto dir = temp_dir("long_step");
+  const auto cut = dir / "interrupted";
+  const pid_t run = spawn(long_step_args(cut));
+  ASSERT_GT(run, 0);
+  // profile_0001 comes after two steps: the steps are long by then; the signal lands in
+  // the next one.
+  ASSERT_TRUE(wait_for(cut / "profile_0001.csv", std::chrono::seconds(300))) << "the run never got going";
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  const auto t0 = std::chrono::steady_clock::now();
+  ASSERT_EQ(::kill(run, SIGTERM), 0);
+  ASSERT_EQ(wait_exit(run), 143);
+  const double stop_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_LT(stop_s, 5.0);
+
+  const auto j = nlohmann::json::parse(slurp(cut / "summary.json"));
+  EXPECT_EQ(j["status"], "interrupted");
+  EXPECT_EQ(j["interrupted"]["abandoned_step"], true) << "the signal came between two steps: make them longer";
+  const std::string ckpt = j["interrupted"]["checkpoint"].get<std::string>();
+  ASSERT_FALSE(ckpt.empty());
+  EXPECT_TRUE(fs::exists(cut / "final.csv"));
+  for (const auto& e : fs::directory_iterator(cut))
+    EXPECT_EQ(e.path().filename().string().rfind(".tmp.", 0), std::string::npos) << "left behind: " << e.path();
+
+  // The abandoned step is redone from the checkpoint of its start: the same bits as a run
+  // that was never interrupted.
+  ASSERT_EQ(run_to_end(long_step_args(cut, {"--restart", cut.string()})), 0);
+  const auto whole = dir / "whole";
+  ASSERT_EQ(run_to_end(long_step_args(whole)), 0);
+  EXPECT_EQ(slurp(whole / "final.csv"), slurp(cut / "final.csv"));
+  EXPECT_EQ(nlohmann::json::parse(slurp(cut / "summary.json"))["steps"],
+            nlohmann::json::parse(slurp(whole / "summary.json"))["steps"]);
   fs::remove_all(dir);
 }
 

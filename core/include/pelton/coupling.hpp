@@ -44,6 +44,8 @@ class CouplingManager {
   [[nodiscard]] Totals totals() const;
   /// Samples of a domain with norm weights of the composite solution (particles: w_bar).
   [[nodiscard]] Samples samples(const std::string& domain) const;
+  /// Points [begin, end) of samples(domain), without faces (Domain::sample_range()).
+  [[nodiscard]] Samples sample_range(const std::string& domain, std::size_t begin, std::size_t end) const;
   [[nodiscard]] const CouplingStats& stats() const;
   /// run.max_steps for the FV side too: sub-cycling fails (before stepping) when the FV
   /// steps of the run would exceed it, instead of running practically for ever.
@@ -59,6 +61,8 @@ class CouplingManager {
   void restore(std::span<const Real> data);
 
  private:
+  [[nodiscard]] Samples samples_of(const std::string& domain,
+                                   std::optional<std::pair<std::size_t, std::size_t>> range) const;
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };

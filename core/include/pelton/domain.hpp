@@ -77,6 +77,26 @@ struct Samples {
   [[nodiscard]] bool is_block() const { return !faces[0].empty(); }
 };
 
+/// Points [begin, end) of `s` (the faces are left out: a slice is a list of points).
+[[nodiscard]] inline Samples slice(const Samples& s, std::size_t begin, std::size_t end) {
+  if (begin > end || end > s.size())
+    throw std::out_of_range("slice of samples [" + std::to_string(begin) + ", " + std::to_string(end) + ") of " +
+                            std::to_string(s.size()) + " points");
+  const auto d = static_cast<std::size_t>(s.dim);
+  auto cut = [](const std::vector<Real>& v, std::size_t b, std::size_t e) {
+    return v.empty() ? std::vector<Real>{} : std::vector<Real>(v.begin() + static_cast<std::ptrdiff_t>(b), v.begin() + static_cast<std::ptrdiff_t>(e));
+  };
+  Samples o;
+  o.dim = s.dim;
+  o.x = cut(s.x, begin * d, end * d);
+  o.weight = cut(s.weight, begin, end);
+  o.rho = cut(s.rho, begin, end);
+  o.p = cut(s.p, begin, end);
+  o.v = cut(s.v, begin * d, end * d);
+  o.volume = cut(s.volume, begin, end);
+  return o;
+}
+
 /// One block of memory a domain holds, for `pelton run --explain`.
 struct MemoryUse {
   std::string what;   ///< e.g. "pair list (i, j, r, normal)"
@@ -190,6 +210,13 @@ class Domain {
   // --- diagnostics -----------------------------------------------------------------------
   [[nodiscard]] virtual Totals totals() const = 0;
   [[nodiscard]] virtual Samples samples() const = 0;
+  /// Points [begin, end) of samples() (begin <= end <= points()), without `faces`: the
+  /// output streams a domain in pieces of this (final.csv, profiles, error norms), so that
+  /// writing holds a piece of the domain, not a copy of it (docs/performance.md,
+  /// "Memory"). The default slices samples(): right, but without the saving.
+  [[nodiscard]] virtual Samples sample_range(std::size_t begin, std::size_t end) const {
+    return slice(samples(), begin, end);
+  }
   /// Finite values, rho > 0, volumes > 0.
   [[nodiscard]] virtual std::optional<Failure> check() const = 0;
   /// What the domain has allocated and why (blocks it does not need are absent, or listed

@@ -5,6 +5,7 @@
 #include <optional>
 #include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "pelton/domain.hpp"
@@ -27,6 +28,9 @@ struct StepFailure {
   /// Why it probably happened, when the run loop can tell (e.g. a time step above the
   /// stable CFL number); printed next to `failure.what`.
   std::string likely_cause = {};
+  /// Not a failure of the state: the step was abandoned at a stop request
+  /// (Integrator::set_stop()); the states are partly advanced, for the caller to roll back.
+  bool abandoned = false;
 };
 
 class Integrator {
@@ -42,8 +46,13 @@ class Integrator {
   std::optional<StepFailure> step(std::span<Domain* const> domains,
                                   std::span<const std::string> names, Real t, Real dt,
                                   const std::function<void(Real)>& before_stage = {});
+  /// Asked before every stage and between the domains' right-hand sides: true abandons
+  /// the step (a StepFailure with `abandoned`), so that a stop waits for one stage, not a
+  /// whole step. Empty (the default): steps are never abandoned.
+  void set_stop(std::function<bool()> stop) { stop_ = std::move(stop); }
 
  private:
+  std::function<bool()> stop_;
   TimeScheme scheme_;
   std::vector<std::vector<Real>> u0_, k_;
 };

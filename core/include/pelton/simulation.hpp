@@ -68,6 +68,9 @@ struct RunResult {
   std::size_t points = 0;
   std::optional<CouplingStats> coupling;
   int signal = 0;  ///< the signal that interrupted the run (0: not interrupted)
+  /// The stop abandoned the step in progress (steps longer than 0.25 s, simulation.cpp):
+  /// the run ends at the state before it, restored from the in-memory checkpoint.
+  bool abandoned_step = false;
   std::vector<std::filesystem::path> checkpoints;  ///< written by this run, in order
   /// final.csv was written (false: not asked for, run.stop_writes, or abandoned by a stop
   /// that ran out of its time budget).
@@ -90,8 +93,16 @@ class Simulation {
   [[nodiscard]] std::vector<std::pair<std::string, Samples>> samples() const;
   /// Samples of domain k alone.
   [[nodiscard]] Samples samples(std::size_t k) const;
-  /// Streams the samples CSV of every domain to `file` (atomically), one domain's samples
-  /// in memory at a time; adds them to `norms` (against the reference at t) when given.
+  /// Points [begin, end) of samples(k), without faces.
+  [[nodiscard]] Samples sample_range(std::size_t k, std::size_t begin, std::size_t end) const;
+  /// Points per piece when output streams a domain (sample_range): 64 Ki points, about
+  /// 3.5 MB of samples in 3D, against the domain's hundreds of bytes per point.
+  static constexpr std::size_t kSamplePiece = std::size_t{1} << 16;
+  /// Calls f(domain index, piece) for every domain's samples in pieces of kSamplePiece
+  /// points, in order: one piece in memory at a time.
+  void for_each_sample_piece(const std::function<void(std::size_t, const Samples&)>& f) const;
+  /// Streams the samples CSV of every domain to `file` (atomically), one piece of a domain's
+  /// samples in memory at a time; adds them to `norms` (against the reference at t) when given.
   /// Throws WriteInterrupted when `stop` returns true while writing (no file is left).
   void write_samples_csv(const std::filesystem::path& file, const std::function<bool()>& stop = {},
                          ErrorNormSums* norms = nullptr, Real t = 0) const;
@@ -99,6 +110,8 @@ class Simulation {
 
   /// Everything needed to continue from the current state (at a step boundary).
   [[nodiscard]] Checkpoint checkpoint(const CheckpointClock& clock) const;
+  /// The same into `c`, reusing its vectors' memory (the run loop refreshes one every step).
+  void checkpoint_into(Checkpoint& c, const CheckpointClock& clock) const;
   /// Puts every domain and the coupling into the checkpoint's state. Throws
   /// CheckpointError when the checkpoint's domains do not fit this scene.
   void restore(const Checkpoint& c);

@@ -735,25 +735,33 @@ Totals FvDomain::totals() const {
 }
 
 Samples FvDomain::samples() const {
-  Samples s;
-  s.dim = dim_;
-  const auto vol = block_.volumes();
-  s.weight.assign(vol.begin(), vol.end());
-  s.rho.assign(prim(0), prim(0) + n_);
-  if (dim_ == 1) {
-    const auto c = block_.centres(0);
-    s.x.assign(c.begin(), c.end());
-    s.v.assign(prim(1), prim(1) + n_);
-  } else {
-    s.x = block_.interleaved_centres();
-    s.v = vint_;
-  }
-  s.p.resize(n_);
-  for (std::size_t l = 0; l < n_; ++l) s.p[l] = eos_.pressure(s.rho[l]);
+  Samples s = sample_range(0, n_);
   for (int d = 0; d < dim_; ++d) {
     const auto f = block_.faces(d);
     s.faces[static_cast<std::size_t>(d)].assign(f.begin(), f.end());
   }
+  return s;
+}
+
+Samples FvDomain::sample_range(std::size_t begin, std::size_t end) const {
+  if (begin > end || end > n_) throw std::out_of_range("fv: sample_range beyond the cells");
+  const auto D = static_cast<std::size_t>(dim_);
+  const std::size_t m = end - begin;
+  const auto at = [begin](const Real* p) { return p + begin; };
+  Samples s;
+  s.dim = dim_;
+  const auto vol = block_.volumes();
+  s.weight.assign(at(vol.data()), at(vol.data()) + m);
+  s.rho.assign(at(prim(0)), at(prim(0)) + m);
+  s.x.resize(m * D);
+  for (std::size_t k = 0; k < m; ++k) {
+    const auto i = block_.multi_index(begin + k);
+    for (std::size_t d = 0; d < D; ++d) s.x[k * D + d] = block_.centres(static_cast<int>(d))[i[d]];
+  }
+  if (dim_ == 1) s.v.assign(at(prim(1)), at(prim(1)) + m);
+  else s.v.assign(vint_.begin() + static_cast<std::ptrdiff_t>(begin * D), vint_.begin() + static_cast<std::ptrdiff_t>(end * D));
+  s.p.resize(m);
+  for (std::size_t k = 0; k < m; ++k) s.p[k] = eos_.pressure(s.rho[k]);
   return s;
 }
 

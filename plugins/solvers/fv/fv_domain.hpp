@@ -76,6 +76,7 @@ class FvDomain final : public Domain, public MeshCoupling {
   [[nodiscard]] Real stable_dt(Real cfl) const override;
   [[nodiscard]] Totals totals() const override;
   [[nodiscard]] Samples samples() const override;
+  [[nodiscard]] Samples sample_range(std::size_t begin, std::size_t end) const override;
   [[nodiscard]] std::optional<Failure> check() const override;
   [[nodiscard]] MeshCoupling* mesh_coupling() override { return this; }
   [[nodiscard]] std::vector<MemoryUse> memory() const override;

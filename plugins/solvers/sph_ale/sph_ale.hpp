@@ -229,20 +229,25 @@ class SphAle final : public Domain, public ParticleCoupling {
     return tot;
   }
 
-  [[nodiscard]] Samples samples() const override {
+  [[nodiscard]] Samples samples() const override { return sample_range(0, n_); }
+
+  [[nodiscard]] Samples sample_range(std::size_t begin, std::size_t end) const override {
+    if (begin > end || end > n_) throw std::out_of_range("sph-ale: sample_range beyond the particles");
+    const std::size_t m_pts = end - begin;
+    const auto at = [this](std::size_t i) { return state_.begin() + static_cast<std::ptrdiff_t>(i); };
     Samples s;
     s.dim = D;
-    s.x.assign(state_.begin(), state_.begin() + static_cast<std::ptrdiff_t>(n_ * D));
-    s.weight.assign(state_.begin() + static_cast<std::ptrdiff_t>(ow()),
-                    state_.begin() + static_cast<std::ptrdiff_t>(ow() + n_));
-    s.rho.resize(n_);
-    s.p.resize(n_);
-    s.v.resize(n_ * D);
-    for (std::size_t i = 0; i < n_; ++i) {
+    s.x.assign(at(begin * D), at(end * D));
+    s.weight.assign(at(ow() + begin), at(ow() + end));
+    s.rho.resize(m_pts);
+    s.p.resize(m_pts);
+    s.v.resize(m_pts * D);
+    for (std::size_t k = 0; k < m_pts; ++k) {
+      const std::size_t i = begin + k;
       const Real m = state_[om() + i];
-      s.rho[i] = m / state_[ow() + i];
-      s.p[i] = eos_.pressure(s.rho[i]);
-      for (int d = 0; d < D; ++d) s.v[i * D + d] = state_[op() + i * D + d] / m;
+      s.rho[k] = m / state_[ow() + i];
+      s.p[k] = eos_.pressure(s.rho[k]);
+      for (int d = 0; d < D; ++d) s.v[k * D + d] = state_[op() + i * D + d] / m;
     }
     return s;
   }
