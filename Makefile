@@ -23,7 +23,8 @@ build: deps
 
 # The paper's coupled shock tube (800 particles + 200 FV cells) beside the SPH-only runs
 # with 1000 and 5000 particles and the exact solution (figures 6 and 7 of the paper), then
-# its sinusoidal inlet wave through the FV cells (figure 5).
+# its sinusoidal inlet wave through the FV cells (figure 5), and the 2D strip shock tube's
+# density and speed fields with its FV block outlined.
 run: build
 	$(PELTON) run share/scenes/shock_tube_coupled.toml --output $(RESULTS)/shock_tube_coupled
 	$(PELTON) run share/scenes/shock_tube_sph.toml --output $(RESULTS)/shock_tube_sph_1000
@@ -42,6 +43,11 @@ run: build
 	  --output $(RESULTS)/sinusoidal_inlet.png \
 	  "$(RESULTS)/sinusoidal_inlet=coupled: 50 SPH-ALE + 50 FV" "$(RESULTS)/sinusoidal_inlet_sph=SPH-ALE 50"
 	@echo "plot: $(RESULTS)/sinusoidal_inlet.png"
+	$(PELTON) run share/scenes/shock_tube_2d_coupled.toml --output $(RESULTS)/shock_tube_2d_coupled
+	$(PYTHON) share/plot/plot_fields.py $(RESULTS)/shock_tube_2d_coupled --xlim 0.4 0.6 \
+	  --title "2D shock tube, t = 10 us: 400 x 80 SPH-ALE particles, 64 x 80 FV cells (outlined)" \
+	  --output $(RESULTS)/shock_tube_2d_coupled.png
+	@echo "plot: $(RESULTS)/shock_tube_2d_coupled.png"
 
 # Quick suite (Release build only).
 check: build

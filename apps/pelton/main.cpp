@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cmath>
 #include <cstdlib>
@@ -19,6 +20,8 @@
 #include <filesystem>
 #include <iostream>
 #include <map>
+#include <optional>
+#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -42,6 +45,7 @@ using namespace pelton;
 namespace {
 
 constexpr int kOk = 0, kSelftestFailed = 1, kBadInput = 2, kNumerical = 3, kSystem = 4;
+constexpr std::size_t kMaxReferencePoints = 100000000;  ///< `pelton reference`: rows at most
 
 /// Every message that quotes user input is printed through escape_user.
 void print_error(const std::string& message) { std::cerr << escape_user(message) << "\n"; }
@@ -226,34 +230,191 @@ int cmd_run(const std::string& scene_file, const std::vector<std::string>& sets,
   return r.exit_code == 0 ? kOk : kNumerical;
 }
 
-int cmd_reference(const std::string& scene_file, const std::vector<std::string>& sets, std::size_t points,
-                  std::string output) {
+/// Fields of a line of a samples CSV (final.csv): comma-separated, "..." quoting as
+/// Pelton writes it (a doubled quote inside quotes is one quote).
+std::vector<std::string> csv_fields(std::string_view line) {
+  std::vector<std::string> out(1);
+  bool quoted = false;
+  for (std::size_t i = 0; i < line.size(); ++i) {
+    const char c = line[i];
+    if (quoted) {
+      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"') out.back() += '"', ++i;
+      else if (c == '"') quoted = false;
+      else out.back() += c;
+    } else if (c == '"') {
+      quoted = true;
+    } else if (c == ',') {
+      out.emplace_back();
+    } else if (c != '\r') {
+      out.back() += c;
+    }
+  }
+  return out;
+}
+
+std::string csv_quoted(const std::string& s) {
+  if (s.find_first_of(",\"\r\n") == std::string::npos) return s;
+  std::string out = "\"";
+  for (char c : s) out += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return out + "\"";
+}
+
+/// The points of `pelton reference --at FILE`: the positions of a samples CSV (final.csv,
+/// profile_NNNN.csv, failed_state.csv) with its domain and weight columns, if any.
+struct ReferencePoints {
+  std::vector<std::array<Real, 3>> x;
+  std::vector<std::string> domain, weight;
+  bool has_domain = false, has_weight = false;
+};
+
+ReferencePoints read_reference_points(const std::string& file, int dim) {
+  constexpr std::size_t kMaxBytes = std::size_t{1} << 34;  // 16 GiB: far beyond any final.csv
+  const std::string text = read_input_file(file, "samples CSV (--at)", kMaxBytes);
+  const auto fail = [&](const std::string& why) {
+    throw PathError(escape_user(fmt::format("{}: error: --at: {}", file, why)));
+  };
+  std::istringstream in(text);
+  std::string line;
+  if (!std::getline(in, line)) fail("empty file; expected a samples CSV with a header x[,y[,z]],...");
+  const auto header = csv_fields(line);
+  const auto column = [&](const char* name) -> std::ptrdiff_t {
+    const auto it = std::find(header.begin(), header.end(), name);
+    return it == header.end() ? -1 : it - header.begin();
+  };
+  static constexpr std::array<const char*, 3> kAxes{"x", "y", "z"};
+  std::array<std::ptrdiff_t, 3> pos{-1, -1, -1};
+  for (int d = 0; d < 3; ++d) pos[static_cast<std::size_t>(d)] = column(kAxes[static_cast<std::size_t>(d)]);
+  int file_dim = 0;
+  while (file_dim < 3 && pos[static_cast<std::size_t>(file_dim)] >= 0) ++file_dim;
+  if (file_dim == 0) fail("no column x in the header; expected a samples CSV such as a run's final.csv");
+  if (file_dim != dim)
+    fail(fmt::format("its positions are {}D (columns {}), the scene is {}D (run.dimension = {})", file_dim,
+                     file_dim == 1 ? "x" : file_dim == 2 ? "x,y" : "x,y,z", dim, dim));
+  const std::ptrdiff_t dom = column("domain"), wt = column("weight");
+  ReferencePoints pts;
+  pts.has_domain = dom >= 0, pts.has_weight = wt >= 0;
+  std::size_t lineno = 1;
+  while (std::getline(in, line)) {
+    ++lineno;
+    if (line.empty() || line == "\r") continue;
+    const auto f = csv_fields(line);
+    if (f.size() != header.size())
+      fail(fmt::format("line {}: {} fields, the header has {}", lineno, f.size(), header.size()));
+    std::array<Real, 3> x{0, 0, 0};
+    for (int d = 0; d < dim; ++d) {
+      const std::string& v = f[static_cast<std::size_t>(pos[static_cast<std::size_t>(d)])];
+      char* endp = nullptr;
+      x[static_cast<std::size_t>(d)] = std::strtod(v.c_str(), &endp);
+      if (v.empty() || endp != v.c_str() + v.size() || !std::isfinite(x[static_cast<std::size_t>(d)]))
+        fail(fmt::format("line {}: {} = '{}' is not a finite number", lineno, kAxes[static_cast<std::size_t>(d)], v));
+    }
+    pts.x.push_back(x);
+    if (pts.has_domain) pts.domain.push_back(f[static_cast<std::size_t>(dom)]);
+    if (pts.has_weight) pts.weight.push_back(f[static_cast<std::size_t>(wt)]);
+  }
+  if (pts.x.empty()) fail("no rows after the header");
+  return pts;
+}
+
+/// `pelton reference` (docs/output.md, "pelton reference"): the exact solution at
+/// run.end_time, along x (1D), on a lattice of cell centres (2D/3D), or at the positions of
+/// a samples CSV (--at).
+int cmd_reference(const std::string& scene_file, const std::vector<std::string>& sets,
+                  std::optional<std::size_t> points, const std::string& at, std::string output) {
   Registry reg(Registry::default_search_path());
   const Scene scene = Scene::load(scene_file, parse_overrides(sets), reg);
   if (!scene.reference()) {
     print_error(fmt::format("pelton: error: {} has no exact reference solution ({})", scene_file, scene.reference_name()));
     return kBadInput;
   }
+  if (!at.empty() && points) {
+    print_error("pelton: error: reference: --at and --points exclude each other (--at samples at the file's positions)");
+    return kBadInput;
+  }
+  const int dim = scene.dim();
+  const auto udim = static_cast<std::size_t>(dim);
+  ReferencePoints at_points;
+  if (!at.empty()) at_points = read_reference_points(at, dim);
   if (output.empty()) output = fs::path(scene_file).stem().string() + "_reference.csv";
   check_output_file(output, "--output");
   const Context& ctx = scene.context();
   const Real t = scene.run().real("end_time");
-  const Real a = ctx.bounds.lower[0], b = ctx.bounds.upper[0];
-  std::string csv = "x,rho,u,p\n";
+
+  // The lattice (without --at): n[d] cell centres along each axis, spacing as equal as the
+  // box allows; --points is the count along the longest axis (1D: along x).
+  std::array<std::size_t, 3> n{1, 1, 1};
+  std::size_t total = 0;
+  if (at.empty()) {
+    const std::size_t along = points.value_or(dim == 1 ? 4000 : dim == 2 ? 400 : 64);
+    Real longest = 0;
+    for (std::size_t d = 0; d < udim; ++d) longest = std::max(longest, ctx.bounds.upper[d] - ctx.bounds.lower[d]);
+    const Real h = longest / static_cast<Real>(along);
+    total = 1;
+    for (std::size_t d = 0; d < udim; ++d) {
+      const Real len = ctx.bounds.upper[d] - ctx.bounds.lower[d];
+      n[d] = std::max<std::size_t>(1, static_cast<std::size_t>(std::llround(len / h)));
+      total = total > kMaxReferencePoints / n[d] ? kMaxReferencePoints + 1 : total * n[d];
+    }
+    if (total > kMaxReferencePoints) {
+      print_error(fmt::format("pelton: error: reference: --points {} gives a lattice of more than {} points in {}D; "
+                              "use fewer --points",
+                              along, kMaxReferencePoints, dim));
+      return kBadInput;
+    }
+  } else {
+    total = at_points.x.size();
+  }
+
+  static constexpr std::array<const char*, 3> kAxes{"x", "y", "z"}, kVel{"u", "v", "w"};
+  std::string csv;
+  for (std::size_t d = 0; d < udim; ++d) csv += std::string(kAxes[d]) + ",";
+  csv += "rho";
+  for (std::size_t d = 0; d < udim; ++d) csv += std::string(",") + kVel[d];
+  csv += ",p";
+  if (at_points.has_domain) csv += ",domain";
+  if (at_points.has_weight) csv += ",weight";
+  csv += "\n";
   std::array<Real, 3> x{0, 0, 0}, v{0, 0, 0};
-  for (std::size_t i = 0; i < points; ++i) {
-    x[0] = a + (b - a) * (static_cast<Real>(i) + 0.5) / static_cast<Real>(points);
+  for (std::size_t k = 0; k < total; ++k) {
+    if (at.empty()) {
+      std::size_t rest = k;  // x fastest, then y, then z
+      for (std::size_t d = 0; d < udim; ++d) {
+        const std::size_t i = rest % n[d];
+        rest /= n[d];
+        const Real a = ctx.bounds.lower[d], b = ctx.bounds.upper[d];
+        x[d] = a + (b - a) * (static_cast<Real>(i) + 0.5) / static_cast<Real>(n[d]);
+      }
+    } else {
+      x = at_points.x[k];
+    }
     Real rho = 0;
+    v = {0, 0, 0};
     scene.reference()(x.data(), t, rho, v.data());
-    csv += fmt::format("{:.17g},{:.17g},{:.17g},{:.17g}\n", x[0], rho, v[0], ctx.eos.pressure(rho));
+    for (std::size_t d = 0; d < udim; ++d) csv += fmt::format("{:.17g},", x[d]);
+    csv += fmt::format("{:.17g}", rho);
+    for (std::size_t d = 0; d < udim; ++d) csv += fmt::format(",{:.17g}", v[d]);
+    csv += fmt::format(",{:.17g}", ctx.eos.pressure(rho));
+    if (at_points.has_domain) csv += "," + csv_quoted(at_points.domain[k]);
+    if (at_points.has_weight) csv += "," + at_points.weight[k];
+    csv += "\n";
   }
   try {
     write_file_atomic(output, csv);
   } catch (const std::exception& e) {
     throw OutputError(fmt::format("could not write {}: {}", output, e.what()));
   }
-  std::cout << fmt::format("{}: {} at t = {:.6g} s, {} points -> {}\n", scene_file, scene.reference_name(), t,
-                           points, output);
+  std::string where;
+  if (!at.empty()) {
+    where = fmt::format("{} points of {}", total, at);
+  } else if (dim == 1) {
+    where = fmt::format("{} points", total);
+  } else {
+    where = fmt::format("{} points ({} lattice)", total,
+                        dim == 2 ? fmt::format("{} x {}", n[0], n[1]) : fmt::format("{} x {} x {}", n[0], n[1], n[2]));
+  }
+  std::cout << escape_user(fmt::format("{}: {} at t = {:.6g} s, {} -> {}", scene_file, scene.reference_name(), t,
+                                       where, output))
+            << "\n";
   return kOk;
 }
 
@@ -395,11 +556,18 @@ int main(int argc, char** argv) {
   auto* plugins = app.add_subcommand("plugins", "List components by category, or one component's parameters");
   plugins->add_option("name", plugin_name, "component name (or category/name)");
 
-  std::size_t ref_points = 4000;
+  std::size_t ref_points = 0;
+  std::string ref_at;
   auto* reference = app.add_subcommand("reference", "Sample the scene's exact solution at run.end_time into a CSV");
   reference->add_option("scene", scene_file, "scene file (TOML)")->required();
   reference->add_option("--set", sets, "override a scene key: dotted.key=VALUE");
-  reference->add_option("--points", ref_points, "number of sample points along x")->capture_default_str()->check(CLI::Range(2, 100000000));
+  auto* ref_points_opt = reference->add_option(
+      "--points", ref_points,
+      "sample points along x (1D, default 4000); 2D/3D: along the longest axis of a lattice of cell centres "
+      "(default 400 in 2D, 64 in 3D)")->check(CLI::Range(2, 100000000));
+  reference->add_option("--at", ref_at,
+                        "sample at the positions of a samples CSV instead (a run's final.csv), keeping its domain "
+                        "and weight columns");
   reference->add_option("-o,--output", output, "CSV file (default: SCENE_reference.csv)");
 
   std::vector<std::string> only;
@@ -427,7 +595,10 @@ int main(int argc, char** argv) {
     if (study_action) return study_action();
     if (*run) return cmd_run(scene_file, sets, output, !no_progress, restart, explain);
     if (*check) return cmd_check(scene_file, sets);
-    if (*reference) return cmd_reference(scene_file, sets, ref_points, output);
+    if (*reference)
+      return cmd_reference(scene_file, sets,
+                           ref_points_opt->count() ? std::optional<std::size_t>(ref_points) : std::nullopt, ref_at,
+                           output);
     if (*plugins) return cmd_plugins(plugin_name);
     if (*selftest) return cmd_selftest(only);
   } catch (const SceneError& e) {

@@ -509,6 +509,7 @@ struct Row {
   std::size_t points = 0;
   int dim = 1;
   std::optional<ErrorNorms> rho, u;
+  std::optional<ErrorNorms> v, w, velocity;  ///< 2D/3D: y, z components and |v - v_ref| (empty in 1D)
   double wall = kNaN;  ///< median time-stepping wall time of the repeats
   double wall_min = kNaN;
   double elapsed = 0;  ///< everything the run took (building, repeats, files)
@@ -605,7 +606,8 @@ std::string study_csv(const std::vector<Row>& rows) {
   std::string out =
       "label,method,points,L1_rho,L1_u,Linf_rho,wall_time_s,steps,scene,overrides,exit_code,value,L2_rho,Linf_u,"
       "mass_drift,repeats,wall_time_min_s,pareto,run_dir,message,outcome,expected,as_expected,diagnostic,"
-      "momentum_drift,end_time,tv_rho,max_abs_u,max_abs_u_initial,decay_per_period,finite,stable,min_rho\n";
+      "momentum_drift,end_time,tv_rho,max_abs_u,max_abs_u_initial,decay_per_period,finite,stable,min_rho,"
+      "L1_v,Linf_v,L1_w,Linf_w,L1_velocity,L2_velocity,Linf_velocity\n";
   for (const Row& r : rows) {
     const bool ran = r.exit_code == kOk || r.exit_code == kNumerical;
     const auto norm = [&](const std::optional<ErrorNorms>& n, Real ErrorNorms::*m) {
@@ -645,6 +647,13 @@ std::string study_csv(const std::vector<Row>& rows) {
         ran ? (r.finite ? "1" : "0") : std::string(),
         r.stable ? (*r.stable ? "1" : "0") : std::string(),
         ran ? num(r.min_rho) : std::string(),
+        norm(r.v, &ErrorNorms::L1),
+        norm(r.v, &ErrorNorms::Linf),
+        norm(r.w, &ErrorNorms::L1),
+        norm(r.w, &ErrorNorms::Linf),
+        norm(r.velocity, &ErrorNorms::L1),
+        norm(r.velocity, &ErrorNorms::L2),
+        norm(r.velocity, &ErrorNorms::Linf),
     };
     std::vector<std::string> quoted;
     for (const auto& f : fields) quoted.push_back(csv_field(f));
@@ -1147,6 +1156,9 @@ int run_study(const fs::path& file, const StudyOptions& opt) {
         if (rep == 0) {
           row.rho = r.err_rho;
           row.u = r.err_u;
+          row.v = r.err_v;
+          row.w = r.err_w;
+          row.velocity = r.err_velocity;
           row.steps = r.steps;
           row.points = r.points;
           row.mass_drift = r.mass_drift;

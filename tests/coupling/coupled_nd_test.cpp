@@ -17,6 +17,7 @@
 #include "pelton/registry.hpp"
 #include "pelton/scene.hpp"
 #include "pelton/simulation.hpp"
+#include "test_files.hpp"
 
 namespace {
 
@@ -146,13 +147,7 @@ TEST(CoupledFreeStream, UniformFlowThroughAnFvBlockStaysUniformToRoundOffIn2DAnd
   }
 }
 
-std::string read_scene(const std::string& file) {
-  std::ifstream in(std::string(PELTON_SOURCE_DIR) + "/share/scenes/" + file);
-  if (!in) throw std::runtime_error("cannot read scene " + file);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+std::string read_scene(const std::string& file) { return pelton::test::shipped_scene(file); }
 
 // share/scenes/shock_tube_2d_coupled.toml: the paper's tube along x in a strip periodic in
 // y, with an FV block that does not span the strip (its corners lie inside the particles).

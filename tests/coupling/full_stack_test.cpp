@@ -18,18 +18,13 @@
 #include "pelton/registry.hpp"
 #include "pelton/scene.hpp"
 #include "pelton/simulation.hpp"
+#include "test_files.hpp"
 
 namespace {
 
 using namespace pelton;
 
-std::string read_scene(const std::string& file) {
-  std::ifstream in(std::string(PELTON_SOURCE_DIR) + "/share/scenes/" + file);
-  if (!in) throw std::runtime_error("cannot read scene " + file);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+std::string read_scene(const std::string& file) { return pelton::test::shipped_scene(file); }
 
 struct Outcome {
   RunResult result;

@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <random>
 #include <vector>
 
@@ -110,6 +111,59 @@ TEST(Overlap, ThreeDimensionalHalfCoveredCube) {
   EXPECT_NEAR(r.w_bar[0], 5e-4, 1e-17);
   EXPECT_NEAR(r.x_bar[2], -0.025, 1e-15);
   EXPECT_NEAR(r.x_bar[0], 0.0, 1e-15);
+}
+
+// Particles on the initial lattice tile the box, so the uncovered parts and the cells of a
+// block that ends inside the particles (faces, edges and corners not on the lattice)
+// partition it: volumes and first moments add up to the box's to round-off, in 2D and 3D.
+template <int D>
+void expect_partition(int particles, int cells, const std::array<Real, 3>& lo, const std::array<Real, 3>& hi) {
+  const Real dx = 1.0 / particles;
+  std::vector<Real> x, w;
+  std::array<int, 3> idx{0, 0, 0};
+  const int np = D == 2 ? particles * particles : particles * particles * particles;
+  for (int p = 0; p < np; ++p) {
+    int q = p;
+    for (int d = 0; d < D; ++d) idx[d] = q % particles, q /= particles;
+    for (int d = 0; d < D; ++d) x.push_back((idx[d] + 0.5) * dx);
+    w.push_back(D == 2 ? dx * dx : dx * dx * dx);
+  }
+  std::vector<Real> clo, chi, centre;
+  Real cell_volume = 0;
+  std::array<Real, 3> cell_moment{0, 0, 0};
+  const int nc = D == 2 ? cells * cells : cells * cells * cells;
+  for (int l = 0; l < nc; ++l) {
+    int q = l;
+    Real v = 1;
+    std::array<Real, 3> c{};
+    for (int d = 0; d < D; ++d) {
+      const int i = q % cells;
+      q /= cells;
+      const Real h = (hi[d] - lo[d]) / cells;
+      clo.push_back(lo[d] + i * h);
+      chi.push_back(i + 1 == cells ? hi[d] : lo[d] + (i + 1) * h);
+      v *= chi.back() - clo.back();
+      c[d] = 0.5 * (clo.back() + chi.back());
+    }
+    cell_volume += v;
+    for (int d = 0; d < D; ++d) cell_moment[d] += v * c[d];
+  }
+  const CellBins<D> bins(static_cast<std::size_t>(nc), clo.data(), chi.data());
+  const auto r = cut_particles<D>(w.size(), x.data(), w.data(), {&bins});
+  Real uncovered = 0;
+  std::array<Real, 3> moment{0, 0, 0};
+  for (std::size_t i = 0; i < w.size(); ++i) {
+    const Real wb = r.w_bar.empty() ? w[i] : r.w_bar[i];
+    uncovered += wb;
+    for (int d = 0; d < D; ++d) moment[d] += wb * (r.x_bar.empty() || wb == 0 ? x[i * D + d] : r.x_bar[i * D + d]);
+  }
+  EXPECT_NEAR(uncovered + cell_volume, 1.0, 1e-13) << D << "D";
+  for (int d = 0; d < D; ++d) EXPECT_NEAR(moment[d] + cell_moment[d], 0.5, 1e-13) << D << "D axis " << d;
+}
+
+TEST(Overlap, UncoveredPartsAndABlockEndingInsideTheParticlesPartitionTheBoxIn2DAnd3D) {
+  expect_partition<2>(40, 13, {0.231, 0.372, 0}, {0.713, 0.884, 0});
+  expect_partition<3>(16, 7, {0.231, 0.372, 0.117}, {0.713, 0.884, 0.659});
 }
 
 // The bin index must find exactly the cells a brute-force scan finds, on a strongly

@@ -27,7 +27,20 @@ TEST(Study, SmokeStudyWritesOneRowPerRunWithTheColumnsAndFilesOfEveryRun) {
   for (const char* col : {"label", "method", "points", "L1_rho", "L1_u", "Linf_rho", "wall_time_s", "steps", "scene",
                           "overrides", "exit_code"})
     EXPECT_NE(std::find(header.begin(), header.end(), col), header.end()) << col;
+  // The columns of a 1D study keep their order (new columns are appended after min_rho);
+  // the velocity components of 2D/3D are there, and empty in 1D.
+  const std::vector<std::string> first = {
+      "label", "method", "points", "L1_rho", "L1_u", "Linf_rho", "wall_time_s", "steps", "scene", "overrides",
+      "exit_code", "value", "L2_rho", "Linf_u", "mass_drift", "repeats", "wall_time_min_s", "pareto", "run_dir",
+      "message", "outcome", "expected", "as_expected", "diagnostic", "momentum_drift", "end_time", "tv_rho",
+      "max_abs_u", "max_abs_u_initial", "decay_per_period", "finite", "stable", "min_rho"};
+  ASSERT_GE(header.size(), first.size());
+  EXPECT_EQ(std::vector<std::string>(header.begin(), header.begin() + static_cast<std::ptrdiff_t>(first.size())), first);
   ASSERT_EQ(rows.size(), 3u);
+  for (const char* col : {"L1_v", "Linf_v", "L1_w", "Linf_w", "L1_velocity", "L2_velocity", "Linf_velocity"}) {
+    EXPECT_NE(std::find(header.begin(), header.end(), col), header.end()) << col;
+    for (const auto& r : rows) EXPECT_EQ(r.at(col), "") << col;
+  }
 
   const std::vector<std::string> method = {"sph", "sph", "fv"}, points = {"200", "400", "400"};
   for (std::size_t k = 0; k < rows.size(); ++k) {
@@ -187,4 +200,40 @@ TEST(Study, SweepOfSeveralKeysRunsThemInStepWithTomlValuesAndSafeFolderNames) {
   EXPECT_TRUE(runs[2].overrides.empty());
   EXPECT_EQ(runs[3].name, "dup_100");
   EXPECT_EQ(runs[4].name, "dup_100_2");  // run folders never collide
+}
+
+TEST(Study, TwoDimensionalRunsCarryTheErrorsOfEveryVelocityComponent) {
+  const fs::path out = temp_dir("2d");
+  const fs::path file = out / "study_2d.toml";
+  const std::string scenes = kScenes.string();
+  write(file, "[study]\n"
+              "[[series]]\nlabel = \"SPH\"\nscene = \"" + scenes + "/shock_tube_2d_sph.toml\"\n"
+              "set = [\"domains.sph.particles=100\"]\n"
+              "[[series]]\nlabel = \"coupled\"\nscene = \"" + scenes + "/shock_tube_2d_coupled.toml\"\n"
+              "set = [\"domains.sph.particles=100\", \"domains.fv.cells=16\"]\n");
+  ASSERT_EQ(pelton::run_study(file, options(out / "out")), 0);
+  const auto rows = read_csv(out / "out" / "study.csv");
+  ASSERT_EQ(rows.size(), 2u);
+  for (const auto& r : rows) {
+    EXPECT_EQ(r.at("L1_w"), "");  // no z component in 2D
+    EXPECT_EQ(r.at("Linf_w"), "");
+    const double l1_u = std::stod(r.at("L1_u")), l1_v = std::stod(r.at("L1_v"));
+    const double l1_vel = std::stod(r.at("L1_velocity")), l2_vel = std::stod(r.at("L2_velocity"));
+    const double linf_v = std::stod(r.at("Linf_v")), linf_vel = std::stod(r.at("Linf_velocity"));
+    // |v - v_ref| bounds each component pointwise, and the weighted means keep that order.
+    EXPECT_GE(l1_vel, l1_u * (1 - 1e-12)) << r.at("label");
+    EXPECT_GE(l1_vel, l1_v * (1 - 1e-12)) << r.at("label");
+    EXPECT_LE(l1_vel, (l1_u + l1_v) * (1 + 1e-12)) << r.at("label");
+    EXPECT_GE(linf_vel, linf_v) << r.at("label");
+    EXPECT_GE(l2_vel, l1_vel * (1 - 1e-12)) << r.at("label");  // L2 >= L1 for a normalised weight
+    EXPECT_GE(linf_v, l1_v) << r.at("label");
+    // The values of the run's summary.json.
+    const std::string summary = read(out / "out" / r.at("run_dir") / "summary.json");
+    EXPECT_NE(summary.find("\"velocity\""), std::string::npos) << r.at("label");
+  }
+  // The particles alone keep v at round-off; the FV block's faces at y = 0.05 and 0.15 give it
+  // a velocity across the strip.
+  EXPECT_LT(std::stod(rows[0].at("L1_v")), 1e-9);
+  EXPECT_GT(std::stod(rows[1].at("L1_v")), 1e-3);
+  fs::remove_all(out);
 }

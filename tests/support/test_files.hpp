@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 
 namespace pelton::test {
@@ -25,5 +26,17 @@ inline std::string slurp(const std::filesystem::path& p) {
   s << in.rdbuf();
   return s.str();
 }
+
+#ifdef PELTON_SOURCE_DIR
+/// The text of a scene shipped in share/scenes/ (throws if it cannot be read).
+inline std::string shipped_scene(const std::string& file) {
+  const std::filesystem::path p = std::filesystem::path(PELTON_SOURCE_DIR) / "share" / "scenes" / file;
+  std::ifstream in(p, std::ios::binary);
+  if (!in) throw std::runtime_error("cannot read scene " + p.string());
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+#endif
 
 }  // namespace pelton::test
