@@ -561,6 +561,8 @@ class SceneBuilder {
       check_taylor_green(p);
     } else if (p.type() == "acoustic-pulse") {
       check_acoustic_pulse(p);
+    } else if (p.type() == "hydrostatic") {
+      check_hydrostatic(p);
     } else if (p.type() == "acoustic-wave" && geometry_ok_ && x_periodic_ && valid(p, "wavelength")) {
       const Real waves = (hi - lo) / p.real("wavelength");
       if (std::abs(waves - std::round(waves)) > 1e-9 * std::max<Real>(1.0, waves) || std::round(waves) < 1.0)
@@ -719,6 +721,102 @@ class SceneBuilder {
                file_, format_reals(c), format_real(width), face, t_reach, format_real(end), kPulseWidths, gap);
   }
 
+  /// The hydrostatic column of `initial.type = "hydrostatic"` (docs/scenes.md, docs/theory.md
+  /// §9.8): q = (rho/rho0)^(gamma-1) = q_s + (gamma-1) |g| (surface - h) / c0^2 at the height
+  /// h = -g/|g| . x, q_s that of p_surface. nullopt without gravity or usable keys.
+  struct Column {
+    Tait eos;
+    int dim = 1;
+    std::array<Real, 3> up{0, 0, 0};  ///< -g / |g|
+    Real g = 0, surface = 0, q_s = 1;
+    [[nodiscard]] Real height(const Real* x) const {
+      Real h = 0;
+      for (int d = 0; d < dim; ++d) h += up[static_cast<std::size_t>(d)] * x[d];
+      return h;
+    }
+    [[nodiscard]] Real q_at(Real h) const { return q_s + (eos.gamma - 1.0) * g * (surface - h) / (eos.c0 * eos.c0); }
+    [[nodiscard]] Real rho_at(Real h) const {
+      const Real q = q_at(h);
+      return q > 0 ? eos.rho0 * std::pow(q, 1.0 / (eos.gamma - 1.0)) : 0.0;
+    }
+    /// The lowest and highest heights of the box.
+    [[nodiscard]] std::pair<Real, Real> range(const Box& b) const {
+      Real lo = 0, hi = 0;
+      for (int d = 0; d < dim; ++d) {
+        const auto a = static_cast<std::size_t>(d);
+        lo += std::min(up[a] * b.lower[a], up[a] * b.upper[a]);
+        hi += std::max(up[a] * b.lower[a], up[a] * b.upper[a]);
+      }
+      return {lo, hi};
+    }
+  };
+  [[nodiscard]] std::optional<Column> column(const Params& p) const {
+    if (!eos_ok_ || !dim_ok_ || !valid(fluid_, "gravity") || !valid(p, "surface") || !valid(p, "p_surface"))
+      return std::nullopt;
+    Column c;
+    c.eos = eos_;
+    c.dim = dim_;
+    Real g2 = 0;
+    for (int d = 0; d < dim_; ++d) g2 += gravity_[static_cast<std::size_t>(d)] * gravity_[static_cast<std::size_t>(d)];
+    if (!(g2 > 0)) return std::nullopt;
+    c.g = std::sqrt(g2);
+    for (int d = 0; d < dim_; ++d) c.up[static_cast<std::size_t>(d)] = -gravity_[static_cast<std::size_t>(d)] / c.g;
+    c.surface = p.real("surface");
+    c.q_s = Tait::power(p.real("p_surface") / eos_.B() + 1.0, (eos_.gamma - 1.0) / eos_.gamma);
+    return c;
+  }
+
+  /// initial.type = "hydrostatic": gravity, a surface that cuts the box, no cavitation.
+  void check_hydrostatic(const Params& p) {
+    if (!eos_ok_ || !dim_ok_ || !valid(fluid_, "gravity")) return;
+    Real g2 = 0;
+    for (int d = 0; d < dim_; ++d) g2 += gravity_[static_cast<std::size_t>(d)] * gravity_[static_cast<std::size_t>(d)];
+    if (!(g2 > 0)) {
+      v_.error(p.pos("type"), fmt::format("initial: hydrostatic needs gravity, but fluid.gravity is zero; set it, "
+                                          "e.g. fluid.gravity = {} (m/s^2)",
+                                          dim_ == 1 ? "[-9.81]" : dim_ == 2 ? "[0.0, -9.81]" : "[0.0, 0.0, -9.81]"));
+      return;
+    }
+    if (valid(p, "p_surface") && !(p.real("p_surface") > -eos_.B() * (1.0 - std::pow(0.01, eos_.gamma)))) {
+      v_.error(p.pos("p_surface"),
+               fmt::format("initial.p_surface = {} Pa is at or below the tension limit: the vacuum density {:g} "
+                           "kg/m^3 (1 % of rho0) has p = {:.6g} Pa",
+                           format_real(p.real("p_surface")), eos_.vacuum_density(),
+                           eos_.pressure(eos_.vacuum_density())));
+      return;
+    }
+    const auto c = column(p);
+    if (!c || !geometry_ok_) return;
+    const auto [lo, hi] = c->range(bounds_);
+    const Real tol = 1e-12 * std::max<Real>(1.0, hi - lo);
+    if (c->surface < lo - tol || c->surface > hi + tol) {
+      v_.error(p.pos("surface"),
+               fmt::format("initial.surface = {} m is outside the box: heights -g/|g| . x in the box range over "
+                           "[{:.6g}, {:.6g}] m (fluid.gravity = {}); put the surface inside, e.g. {:.6g} for a full tank",
+                           format_real(c->surface), lo, hi, format_reals(fluid_.reals("gravity")), hi));
+      return;
+    }
+    // The least dense point is the highest one (tension above the surface, p_surface < 0).
+    const Real rho_top = c->rho_at(hi);
+    if (!(c->q_at(hi) > 0))
+      v_.error(p.pos("surface"),
+               fmt::format("initial: the hydrostatic column cavitates: at the top of the box (height {:.6g} m) the "
+                           "pressure would be below the tension limit -B = {:.6g} Pa; raise initial.p_surface or "
+                           "lower the top of the box",
+                           hi, -eos_.B()));
+    else if (!(rho_top > eos_.vacuum_density()))
+      v_.error(p.pos("surface"),
+               fmt::format("initial: the hydrostatic column cavitates: at the top of the box (height {:.6g} m) the "
+                           "density would be {:.6g} kg/m^3, below the vacuum density {:g} kg/m^3 (1 % of rho0); "
+                           "raise initial.p_surface or lower the top of the box",
+                           hi, rho_top, eos_.vacuum_density()));
+    const Real rho_bottom = c->rho_at(lo);
+    if (!std::isfinite(eos_.pressure(rho_bottom)) || !std::isnormal(eos_.sound_speed(rho_bottom)))
+      v_.error(p.pos("p_surface"), fmt::format("initial: the hydrostatic density at the bottom of the box, {:.6g} "
+                                               "kg/m^3, cannot be represented with this fluid",
+                                               rho_bottom));
+  }
+
   /// "[0.6, 0.8]" (format_real entries, or 6 significant digits when `short_form`).
   static std::string format_reals(const std::vector<Real>& v, bool short_form = false) {
     std::vector<std::string> parts;
@@ -772,6 +870,9 @@ class SceneBuilder {
       const Real A = p.real("amplitude");
       s.c = eos_.sound_speed(eos_.rho0 + std::max<Real>(A, 0.0) / (eos_.c0 * eos_.c0));
       s.u = std::abs(A) / (eos_.rho0 * eos_.c0);
+    } else if (p.type() == "hydrostatic") {
+      // The densest point, at the bottom of the box.
+      if (const auto c = column(p); c && geometry_ok_) s.c = eos_.sound_speed(c->rho_at(c->range(bounds_).first));
     }
     for (const BoundarySpec& b : boundaries_)
       if (b.type == BoundaryType::inlet) s.u = std::max(s.u, std::abs(b.u) + std::abs(b.U0));
@@ -1034,6 +1135,18 @@ class SceneBuilder {
         pulse.sample(x, t, p_prime, rho, v);
       };
       out.reference_name = "acoustic-pulse";
+    } else if (p.type() == "hydrostatic") {
+      // docs/theory.md §9.8: the fluid at rest, exact Tait hydrostatics; the reference is the
+      // same state, so summary.json's errors measure the departure from rest.
+      const auto c = column(p);
+      if (!c) return;  // refused by check_hydrostatic
+      const auto field = [col = *c, dim](const Real* x, Real& rho, Real* v) {
+        rho = col.rho_at(col.height(x));
+        for (int d = 0; d < dim; ++d) v[d] = 0.0;
+      };
+      out.context.initial = field;
+      out.reference = [=](const Real* x, Real, Real& rho, Real* v) { field(x, rho, v); };
+      out.reference_name = "hydrostatic";
     }
   }
 

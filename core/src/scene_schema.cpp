@@ -119,12 +119,21 @@ Schema initial_schema(Real rho0, Real length, int dim) {
                 dim);
   pulse.real("width", "Gaussian width w (m): p' = amplitude exp(-|x - center|^2 / w^2)").require().positive();
 
+  Schema hydro;
+  hydro.real("surface",
+             "height of the free surface (m), measured along -g from the origin: p = p_surface on the plane "
+             "-g/|g| . x = surface, which must cut the box")
+      .require();
+  hydro.real("p_surface", "pressure at the surface (Pa); the fluid is at rest, p grows with depth as dp = rho |g| dh")
+      .def(0.0);
+
   std::vector<std::pair<std::string, Schema>> types;
   types.emplace_back("riemann", std::move(riemann));
   types.emplace_back("uniform", std::move(uniform));
   types.emplace_back("acoustic-wave", std::move(wave));
   types.emplace_back("taylor-green", std::move(vortex));
   types.emplace_back("acoustic-pulse", std::move(pulse));
+  types.emplace_back("hydrostatic", std::move(hydro));
   Schema s;
   s.variant("initial", std::move(types), "", "initial condition").require();
   return s;

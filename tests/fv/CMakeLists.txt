@@ -5,3 +5,8 @@ pelton_add_test(fv_numerics_tests
   LABELS fv)
 target_include_directories(fv_numerics_tests PRIVATE ${CMAKE_SOURCE_DIR}/plugins/solvers/fv)
 pelton_add_test(fv_plugin_tests SOURCES fv_plugin_test.cpp LABELS fv)
+# Gravity in the FV solver (docs/theory.md §3.7): hydrostatic rest, free fall.
+pelton_add_test(fv_gravity_tests
+  SOURCES fv_gravity_test.cpp ${CMAKE_SOURCE_DIR}/plugins/solvers/fv/fv_domain.cpp
+  LABELS fv)
+target_include_directories(fv_gravity_tests PRIVATE ${CMAKE_SOURCE_DIR}/plugins/solvers/fv)

@@ -59,6 +59,16 @@ inline Real state_at_lower_face(Real value, Real back, Real fwd, Real half_width
   return value - phi<L>(back, fwd) * half_width;
 }
 
+/// The local hydrostatic profile of q at a cell's faces (docs/theory.md eq. 3.7b): the
+/// cell value plus / minus its slope mq = (gamma - 1) g_d / c0^2 times half the width.
+inline Real hydrostatic_at_upper_face(Real q, Real mq, Real half_width) { return q + mq * half_width; }
+inline Real hydrostatic_at_lower_face(Real q, Real mq, Real half_width) { return q - mq * half_width; }
+
+/// Well-balanced gravity source of a cell (docs/theory.md eq. 3.7d): the pressures of its
+/// hydrostatic profile at its upper and lower faces, differenced over its width. It cancels
+/// the flux difference of those pressures, and equals rho g_d to second order.
+inline Real hydrostatic_source(Real p_lower, Real p_upper, Real inv_width) { return (p_upper - p_lower) * inv_width; }
+
 /// Tangential momentum flux of a face (docs/theory.md §3.6): the tangential velocity
 /// upwinded with the sign of the mass flux.
 inline Real tangential_flux(Real mass_flux, Real v_left, Real v_right) {
@@ -175,6 +185,15 @@ FvDomain::FvDomain(const FvConfig& cfg, const Context& ctx, std::shared_ptr<cons
   }
   coupled_rho_.assign(coupled, eos_.rho0);
   coupled_v_.assign(coupled * D, 0.0);
+
+  // Gravity (docs/theory.md §3.7): the hydrostatic slope of q along each axis.
+  inv_gm1_ = 1.0 / (eos_.gamma - 1.0);
+  for (std::size_t a = 0; a < D; ++a) {
+    g_[a] = ctx.gravity[a];
+    mq_[a] = (eos_.gamma - 1.0) * g_[a] / (eos_.c0 * eos_.c0);
+    if (g_[a] != 0.0) gravity_ = true;
+  }
+  if (gravity_) q_.assign(n_, 0.0);
 
   state_.assign((D + 1) * n_, 0.0);
   prim_.assign(D * n_, 0.0);
@@ -312,6 +331,44 @@ void FvDomain::state_changed(Real /*t*/) {
   }
 }
 
+// docs/theory.md §3.7, eq. 3.7c: q of the centre value of each cell's average. Over the
+// cell, q = q_c + sum_d mq_d s_d; the average of rho0 q^n (n = 1/(gamma-1)) is
+// rho0 q_c^n G, G = 1 + a2 M2 / q_c^2 + a4 M4 / q_c^4 (the moments of mq . s to fourth
+// order), solved for q_c by two fixed-point steps.
+void FvDomain::update_q() {
+  const Real n = inv_gm1_;
+  const Real a2 = n * (n - 1.0) / 2.0, a4 = n * (n - 1.0) * (n - 2.0) * (n - 3.0) / 24.0;
+  const Real* rho = state_.data();
+  const std::size_t nx = block_.cells(0), ny = block_.cells(1), nz = block_.cells(2);
+  // E[(mq_d s_d)^2] = mq_d^2 w_d^2 / 12 and E[(mq_d s_d)^4] = mq_d^4 w_d^4 / 80, s_d uniform
+  // over the width w_d.
+  const auto e2 = [this](int d, std::size_t i) {
+    if (d >= dim_) return 0.0;
+    const Real mw = mq_[static_cast<std::size_t>(d)] * block_.widths(d)[i];
+    return mw * mw / 12.0;
+  };
+  for (std::size_t iz = 0; iz < nz; ++iz) {
+    const Real ez = e2(2, iz);
+    for (std::size_t iy = 0; iy < ny; ++iy) {
+      const Real ey = e2(1, iy);
+      const std::size_t l0 = (iz * ny + iy) * nx;
+      for (std::size_t ix = 0; ix < nx; ++ix) {
+        const Real ex = e2(0, ix);
+        const Real M2 = ex + ey + ez;
+        // sum_d E4_d + 6 sum_{d<e} E2_d E2_e, with E4_d = (9/5) E2_d^2.
+        const Real M4 = 1.8 * (ex * ex + ey * ey + ez * ez) + 6.0 * (ex * ey + ex * ez + ey * ez);
+        const Real r = rho[l0 + ix];
+        Real q = q_of(r);
+        for (int it = 0; it < 2; ++it) {
+          const Real iq2 = 1.0 / (q * q);
+          q = q_of(r / (1.0 + a2 * M2 * iq2 + a4 * M4 * iq2 * iq2));
+        }
+        q_[l0 + ix] = q;
+      }
+    }
+  }
+}
+
 // docs/theory.md §3.3.
 void FvDomain::fill_ghosts(Real t) {
   const auto D = static_cast<std::size_t>(dim_);
@@ -327,16 +384,34 @@ void FvDomain::fill_ghosts(Real t) {
         // Ascending along the normal: lower face (outer, inner), upper face (inner, outer).
         const std::size_t c0 = face.coupled_at + (side == 0 ? 1 - k : k) * m;
         Real* g = ghost(f, 0, k);
-        for (std::size_t i = 0; i < m; ++i) g[i] = coupled_rho_[c0 + i];
+        for (std::size_t i = 0; i < m; ++i) g[i] = gravity_ ? q_of(coupled_rho_[c0 + i]) : coupled_rho_[c0 + i];
         for (std::size_t e = 0; e < D; ++e) {
           Real* gv = ghost(f, static_cast<int>(e) + 1, k);
           for (std::size_t i = 0; i < m; ++i) gv[i] = coupled_v_[(c0 + i) * D + e];
         }
         continue;
       }
+      if (gravity_ && face.kind == FaceKind::boundary) {
+        // docs/theory.md §3.7: a wall (or transmissive) ghost carries the hydrostatic
+        // profile of its source cell, q_g = q_i + mq_d (x_g - x_i); the other conditions
+        // give a density, converted to q.
+        const auto xe = block_.extended_centres(d);
+        const std::size_t eg = side == 0 ? 1 - k : block_.cells(d) + 2 + k;
+        const Real disp = xe[eg] - xe[block_.ghost_source(d, side, k) + 2];
+        const bool hydrostatic = face.spec.type == BoundaryType::wall || face.spec.type == BoundaryType::transmissive;
+        for (std::size_t i = 0; i < m; ++i) {
+          const std::size_t cell = block_.transverse_base(d, i) + offset;
+          for (std::size_t v = 1; v <= D; ++v) ghost(f, static_cast<int>(v), k)[i] = prim(static_cast<int>(v))[cell];
+          Real rho_g = 0;
+          ghost_state(face.spec, f, eos_, t, rho_of_q(q_[cell]), prim(static_cast<int>(normal))[cell], rho_g,
+                      ghost(f, static_cast<int>(normal), k)[i]);
+          ghost(f, 0, k)[i] = hydrostatic ? q_[cell] + mq_[static_cast<std::size_t>(d)] * disp : q_of(rho_g);
+        }
+        continue;
+      }
       for (std::size_t i = 0; i < m; ++i) {
         const std::size_t cell = block_.transverse_base(d, i) + offset;
-        for (std::size_t v = 0; v <= D; ++v) ghost(f, static_cast<int>(v), k)[i] = prim(static_cast<int>(v))[cell];
+        for (std::size_t v = 0; v <= D; ++v) ghost(f, static_cast<int>(v), k)[i] = rec(static_cast<int>(v))[cell];
         if (face.kind == FaceKind::boundary)
           ghost_state(face.spec, f, eos_, t, prim(0)[cell], prim(static_cast<int>(normal))[cell], ghost(f, 0, k)[i],
                       ghost(f, static_cast<int>(normal), k)[i]);
@@ -355,7 +430,7 @@ void FvDomain::gather(int axis, const Segment& sg, Work& w) const {
   const std::ptrdiff_t ja = std::max<std::ptrdiff_t>(first, 0), jb = std::min(last, ndi);
   for (int v = 0; v <= D; ++v) {
     Real* E = w.ext.data() + static_cast<std::size_t>(v) * w.ext_stride - first;
-    const Real* P = prim(v) + sg.base;
+    const Real* P = rec(v) + sg.base;
     for (std::ptrdiff_t j = first; j < ja; ++j) E[j] = ghost(2 * axis, v, static_cast<std::size_t>(-j - 1))[sg.t0];
     std::copy(P + ja, P + jb, E + ja);
     for (std::ptrdiff_t j = jb; j < last; ++j) E[j] = ghost(2 * axis + 1, v, static_cast<std::size_t>(j - ndi))[sg.t0];
@@ -372,7 +447,7 @@ void FvDomain::plane_pointers(int axis, const Segment& sg, Work& w) const {
   const std::size_t planes = sg.faces + 3;
   for (int v = 0; v <= D; ++v) {
     const Real** pl = w.planes.data() + static_cast<std::size_t>(v) * w.plane_stride;
-    const Real* P = prim(v) + sg.base;
+    const Real* P = rec(v) + sg.base;
     for (std::size_t jj = 0; jj < planes; ++jj) {
       const std::ptrdiff_t j = first + static_cast<std::ptrdiff_t>(jj);
       if (j < 0)
@@ -395,6 +470,9 @@ void FvDomain::sweep_batch(int axis, std::size_t b, Work& w, Real* dudt) const {
   const Real* dinv = dinv_[static_cast<std::size_t>(axis)].data();
   const Real* half = half_[static_cast<std::size_t>(axis)].data();
   std::size_t nfaces = 0;
+  // With gravity the density is reconstructed as q about the local hydrostatic profile of
+  // slope mq along the axis (docs/theory.md §3.7); without, tilt = 0 changes no bit.
+  const Real mq = mq_[static_cast<std::size_t>(axis)];
 
   // 1. Face states: MUSCL on each primitive along the axis (docs/theory.md §3.5, §5.1).
   for (std::size_t g = g0; g < g1; ++g) {
@@ -412,13 +490,21 @@ void FvDomain::sweep_batch(int axis, std::size_t b, Work& w, Real* dudt) const {
       Real* left = (v == 0 ? w.rl.data() : w.vl.data() + static_cast<std::size_t>(v - 1) * fs) + sg.offset;
       Real* right = (v == 0 ? w.rr.data() : w.vr.data() + static_cast<std::size_t>(v - 1) * fs) + sg.offset;
       Real* dd = L == Limiter::none ? nullptr : w.dd.data() + static_cast<std::size_t>(v) * w.dd_stride;
+      const Real tilt = v == 0 ? mq : 0.0;
       if constexpr (Line) {
         // Face f lies between extended cells f + 1 and f + 2 (relative to f0).
         const Real* E = w.ext.data() + static_cast<std::size_t>(v) * es;
         if constexpr (L == Limiter::none) {
-          std::copy(E + 1, E + 1 + nf, left);
-          std::copy(E + 2, E + 2 + nf, right);
-        } else {
+          if (tilt == 0.0) {
+            std::copy(E + 1, E + 1 + nf, left);
+            std::copy(E + 2, E + 2 + nf, right);
+          } else {
+            for (std::size_t f = 0; f < nf; ++f) {
+              left[f] = hydrostatic_at_upper_face(E[f + 1], tilt, hf[f + 1]);
+              right[f] = hydrostatic_at_lower_face(E[f + 2], tilt, hf[f + 2]);
+            }
+          }
+        } else if (tilt == 0.0) {
 #pragma omp simd
           for (std::size_t j = 0; j < nf + 2; ++j) dd[j] = divided_difference(E[j], E[j + 1], di[j]);
           // The slope of a cell is recomputed by the next face rather than stored: cheaper
@@ -428,6 +514,17 @@ void FvDomain::sweep_batch(int axis, std::size_t b, Work& w, Real* dudt) const {
             left[f] = state_at_upper_face<L>(E[f + 1], dd[f], dd[f + 1], hf[f + 1]);
             right[f] = state_at_lower_face<L>(E[f + 2], dd[f + 1], dd[f + 2], hf[f + 2]);
           }
+        } else {
+          // The deviation from the hydrostatic profile is limited (docs/theory.md eq. 3.7b).
+#pragma omp simd
+          for (std::size_t j = 0; j < nf + 2; ++j) dd[j] = divided_difference(E[j], E[j + 1], di[j]) - tilt;
+#pragma omp simd
+          for (std::size_t f = 0; f < nf; ++f) {
+            left[f] = state_at_upper_face<L>(hydrostatic_at_upper_face(E[f + 1], tilt, hf[f + 1]), dd[f], dd[f + 1],
+                                             hf[f + 1]);
+            right[f] = state_at_lower_face<L>(hydrostatic_at_lower_face(E[f + 2], tilt, hf[f + 2]), dd[f + 1],
+                                              dd[f + 2], hf[f + 2]);
+          }
         }
       } else {
         // Plane j of the segment (q values side by side) is at pl[j].
@@ -436,6 +533,13 @@ void FvDomain::sweep_batch(int axis, std::size_t b, Work& w, Real* dudt) const {
           for (std::size_t f = 0; f < nf; ++f) {
             std::copy(pl[f + 1], pl[f + 1] + q, left + f * q);
             std::copy(pl[f + 2], pl[f + 2] + q, right + f * q);
+            if (tilt != 0.0) {
+              const Real ha = hf[f + 1], hb = hf[f + 2];
+              for (std::size_t i = 0; i < q; ++i) {
+                left[f * q + i] = hydrostatic_at_upper_face(left[f * q + i], tilt, ha);
+                right[f * q + i] = hydrostatic_at_lower_face(right[f * q + i], tilt, hb);
+              }
+            }
           }
         } else {
           for (std::size_t j = 0; j < nf + 2; ++j) {
@@ -443,8 +547,13 @@ void FvDomain::sweep_batch(int axis, std::size_t b, Work& w, Real* dudt) const {
             const Real* e0 = pl[j];
             const Real* e1 = pl[j + 1];
             Real* o = dd + j * q;
+            if (tilt == 0.0) {
 #pragma omp simd
-            for (std::size_t i = 0; i < q; ++i) o[i] = divided_difference(e0[i], e1[i], dj);
+              for (std::size_t i = 0; i < q; ++i) o[i] = divided_difference(e0[i], e1[i], dj);
+            } else {
+#pragma omp simd
+              for (std::size_t i = 0; i < q; ++i) o[i] = divided_difference(e0[i], e1[i], dj) - tilt;
+            }
           }
           for (std::size_t f = 0; f < nf; ++f) {
             const Real ha = hf[f + 1], hb = hf[f + 2];
@@ -455,13 +564,30 @@ void FvDomain::sweep_batch(int axis, std::size_t b, Work& w, Real* dudt) const {
             const Real* eb = pl[f + 2];
             Real* lo = left + f * q;
             Real* ro = right + f * q;
+            if (tilt == 0.0) {
 #pragma omp simd
-            for (std::size_t i = 0; i < q; ++i) {
-              lo[i] = state_at_upper_face<L>(ea[i], d0[i], d1[i], ha);
-              ro[i] = state_at_lower_face<L>(eb[i], d1[i], d2[i], hb);
+              for (std::size_t i = 0; i < q; ++i) {
+                lo[i] = state_at_upper_face<L>(ea[i], d0[i], d1[i], ha);
+                ro[i] = state_at_lower_face<L>(eb[i], d1[i], d2[i], hb);
+              }
+            } else {
+#pragma omp simd
+              for (std::size_t i = 0; i < q; ++i) {
+                lo[i] = state_at_upper_face<L>(hydrostatic_at_upper_face(ea[i], tilt, ha), d0[i], d1[i], ha);
+                ro[i] = state_at_lower_face<L>(hydrostatic_at_lower_face(eb[i], tilt, hb), d1[i], d2[i], hb);
+              }
             }
           }
         }
+      }
+    }
+    if (gravity_) {
+      // Face values of q back to densities (docs/theory.md eq. 3.7a).
+      Real* rl = w.rl.data() + sg.offset;
+      Real* rr = w.rr.data() + sg.offset;
+      for (std::size_t f = 0; f < nf * q; ++f) {
+        rl[f] = rho_of_q(rl[f]);
+        rr[f] = rho_of_q(rr[f]);
       }
     }
   }
@@ -518,6 +644,22 @@ void FvDomain::sweep_batch(int axis, std::size_t b, Work& w, Real* dudt) const {
           Real* o = out + c * inner;
 #pragma omp simd
           for (std::size_t i = 0; i < q; ++i) o[i] += flux_difference(f0[i], f1[i], ivc);
+        }
+      }
+    }
+    if (mq != 0.0) {
+      // Gravity along the axis, well balanced (docs/theory.md eq. 3.7d): the pressure
+      // difference of the cell's own hydrostatic profile across it, about rho g_d.
+      Real* out = dudt + static_cast<std::size_t>(axis + 1) * n_ + sg.base + sg.f0 * inner;
+      const Real* qc = q_.data() + sg.base + sg.f0 * inner;
+      const Real* iv = iw + sg.f0;
+      for (std::size_t c = 0; c < cells; ++c) {
+        const Real h = half[sg.f0 + c + 2];
+        for (std::size_t i = 0; i < q; ++i) {
+          const Real qq = qc[c * inner + i];
+          const Real p_up = eos_.pressure(rho_of_q(hydrostatic_at_upper_face(qq, mq, h)));
+          const Real p_lo = eos_.pressure(rho_of_q(hydrostatic_at_lower_face(qq, mq, h)));
+          out[c * inner + i] += hydrostatic_source(p_lo, p_up, iv[c]);
         }
       }
     }
@@ -614,6 +756,7 @@ std::optional<Failure> FvDomain::rhs_d(Real t, std::span<Real> dudt) {
       if (f) return f;
     }
   }
+  if (gravity_) update_q();
   fill_ghosts(t);
   for (int axis = 0; axis < D; ++axis) {
     std::optional<Failure> f;

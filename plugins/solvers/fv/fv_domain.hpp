@@ -30,7 +30,14 @@
 //
 // State layout (structure of arrays): [rho (n) | rho v_0 (n) | ... | rho v_{D-1} (n)];
 // in 1D [rho | rho u].
+//
+// Gravity (ctx.gravity, docs/theory.md §3.7, ADR 0009): well balanced by hydrostatic
+// reconstruction. The density is reconstructed as q = (rho_c/rho0)^(gamma-1) (rho_c the
+// centre value of the cell average), limited about each cell's hydrostatic profile of slope
+// (gamma-1) g_d / c0^2; the momentum source is that profile's pressure difference across
+// the cell; wall and transmissive ghosts extend it. Without gravity nothing changes.
 #include <array>
+#include <cmath>
 #include <cstddef>
 #include <memory>
 #include <mutex>
@@ -170,6 +177,15 @@ class FvDomain final : public Domain, public MeshCoupling {
   [[nodiscard]] const Real* prim(int v) const {
     return v == 0 ? state_.data() : prim_.data() + static_cast<std::size_t>(v - 1) * n_;
   }
+  /// Reconstructed variable v (docs/theory.md §3.7): the primitives, except that with
+  /// gravity the density is reconstructed as q = (rho_c / rho0)^(gamma - 1), linear in the
+  /// hydrostatic profile (rho_c: the centre value of the cell's average).
+  [[nodiscard]] const Real* rec(int v) const { return v == 0 && gravity_ ? q_.data() : prim(v); }
+  /// q_ from the cell averages (docs/theory.md §3.7, eq. 3.7c).
+  void update_q();
+  [[nodiscard]] Real q_of(Real rho) const { return Tait::power(rho / eos_.rho0, eos_.gamma - 1.0); }
+  /// rho0 q^(1/(gamma-1)); 0 for q <= 0 (beyond the tension limit: the Riemann solver reports vacuum).
+  [[nodiscard]] Real rho_of_q(Real q) const { return q > 0 ? eos_.rho0 * std::pow(q, inv_gm1_) : 0.0; }
 
   int dim_;
   std::size_t n_;
@@ -177,6 +193,13 @@ class FvDomain final : public Domain, public MeshCoupling {
   Limiter limiter_;
   std::shared_ptr<const RiemannSolver> riemann_;
   std::array<Face, 6> faces_{};
+  // Gravity (docs/theory.md §3.7): g per axis, the hydrostatic slope of q per axis
+  // mq_d = (gamma - 1) g_d / c0^2, and q per cell (rebuilt by every rhs; empty without gravity).
+  std::array<Real, 3> g_{0, 0, 0};
+  std::array<Real, 3> mq_{0, 0, 0};
+  bool gravity_ = false;
+  Real inv_gm1_ = 1.0;
+  std::vector<Real> q_;
   layer::CartesianBlock block_;
 
   // Per axis, over the extended index (2 ghosts, the cells, 2 ghosts).
