@@ -9,7 +9,8 @@
 // memory/fv-2d, memory/fv-3d: the FV shock tube as a 2D strip [0, 1] x [0, 0.1] and a 3D bar
 // [0, 1] x [0, 0.1]^2 (cells = N along x, square cells: N^2 / 10 and N^3 / 100 cells), and
 // memory/fv-2d-run, memory/fv-3d-run their whole runs; the per-cell figure divides by the
-// cells actually made.
+// cells actually made. memory/sph-2d: the SPH shock tube on the same strip, 1000 x 100
+// particles (3 steps, small run 100 x 10).
 //
 // memory/*-run measure a whole `pelton run` instead: Simulation::run to an end time of
 // about ten steps, writing final.csv, summary.json and (at the end) nothing else, into a
@@ -186,6 +187,10 @@ void register_all() {
         memory_benchmark(st, "shock_tube_fv.toml", "domains.fv.cells", run, bar, 46);
       })->Arg(n)->ArgName("cells_x")->Iterations(1)->Unit(benchmark::kMillisecond);
   }
+  // SPH-ALE on the same 2D strip: 1000 x 100 = 1e5 particles, small run 100 x 10 (3 steps).
+  benchmark::RegisterBenchmark("memory/sph-2d", [strip](benchmark::State& st) {
+    memory_benchmark(st, "shock_tube_sph.toml", "domains.sph.particles", false, strip, 100);
+  })->Arg(1000)->ArgName("particles_x")->Iterations(1)->Unit(benchmark::kMillisecond);
 }
 
 void summary(const pelton::bench::CollectingReporter& rep) {

@@ -13,6 +13,8 @@
 //                 batched Riemann call and the flux scatter over every pair: pair
 //                 evaluations/s (pairs counted here from the particle positions)
 //   sph/rhs-2d, sph/rhs-3d   the same on the shock tube as a 2D / 3D box (sph_box())
+//   sph/step-2d, sph/step-3d   whole steps of those boxes: particle-steps/s, and pair
+//                 evaluations/s of the step's 2 right-hand sides
 //   sph/geometry  Domain::state_changed(): primitives, ghosts, cell-list neighbour search,
 //                 kernel evaluation, renormalisation matrices
 //   neighbours/search-1d   the core's pair search (layer::PairSearch<1>) on a jittered lattice
@@ -240,6 +242,22 @@ void sph_rhs_benchmark(benchmark::State& state, std::int64_t n, int threads = 1,
   omp_set_num_threads(1);
 }
 
+/// One step of the SPH shock tube as a 2D / 3D box (sph_box()), as sph/step takes it.
+/// pair_evals/s: the pairs (counted from the positions) of the two right-hand sides of
+/// an SSP-RK2 step, per second of the whole step (geometry rebuilds included).
+void sph_step_box_benchmark(benchmark::State& state, int dim) {
+  omp_set_num_threads(1);
+  guarded(state, [&] {
+    Stepper& s = cached_stepper(sph_scene, sph_box(dim));
+    const std::size_t pairs = count_pairs(s.domain(), s.scene());
+    if (s.steps() == 0) s.step();
+    for (auto _ : state) s.step();
+    rate(state, "particle_steps/s", static_cast<double>(s.points()));
+    rate(state, "pair_evals/s", 2.0 * static_cast<double>(pairs));
+    state.counters["pairs"] = static_cast<double>(pairs);
+  });
+}
+
 void sph_geometry_benchmark(benchmark::State& state, std::int64_t n, int threads = 1) {
   omp_set_num_threads(threads);
   guarded(state, [&] {
@@ -370,6 +388,12 @@ void register_all() {
   benchmark::RegisterBenchmark("sph/rhs-3d", [](benchmark::State& st) {
     sph_rhs_benchmark(st, 0, 1, sph_box(3));
   })->Arg(67500)->ArgName("particles")->Unit(kMillisecond);
+  // Whole steps of the same boxes (after the rhs benchmarks, which use the same cached
+  // simulations at their initial state).
+  benchmark::RegisterBenchmark("sph/step-2d", [](benchmark::State& st) { sph_step_box_benchmark(st, 2); })
+      ->Arg(100000)->ArgName("particles")->Unit(kMillisecond);
+  benchmark::RegisterBenchmark("sph/step-3d", [](benchmark::State& st) { sph_step_box_benchmark(st, 3); })
+      ->Arg(67500)->ArgName("particles")->Unit(kMillisecond);
   benchmark::RegisterBenchmark("neighbours/search-1d", neighbour_benchmark)
       ->Arg(10000)->Arg(100000)->Arg(1000000)->ArgName("points")->Unit(kMillisecond);
   for (auto n : sizes) {

@@ -277,7 +277,7 @@ std::optional<std::string> restart_end_time_problem(const Checkpoint& c, const S
 
 bool restart_may_change(std::string_view key) {
   static constexpr std::string_view free_keys[] = {"run.end_time", "run.max_steps", "run.output_every",
-                                                   "run.stop_writes"};
+                                                   "run.stop_writes", "run.abandon_after"};
   for (auto k : free_keys)
     if (key == k) return true;
   // What a run writes does not change what it computes.

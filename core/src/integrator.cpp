@@ -65,7 +65,13 @@ std::optional<StepFailure> Integrator::step(std::span<Domain* const> domains,
         f.abandoned = true;
         return f;
       }
-      if (auto f = domains[d]->rhs(ts, k_[d])) return StepFailure{d < names.size() ? names[d] : "", *f};
+      if (auto f = domains[d]->rhs(ts, k_[d])) {
+        StepFailure sf{d < names.size() ? names[d] : "", *f};
+        // A domain that saw the stop request (Context::stop_requested) returns early with a
+        // failure: the step is abandoned, not failed.
+        if (stop_ && stop_()) sf.abandoned = true, sf.has_point = sf.has_state = false;
+        return sf;
+      }
     }
     for (std::size_t d = 0; d < nd; ++d) {
       auto u = domains[d]->state();

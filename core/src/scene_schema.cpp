@@ -40,6 +40,12 @@ Schema run_schema() {
            "what a run stopped by SIGINT/SIGTERM writes: all (checkpoint, final.csv, summary.json), "
            "checkpoint (checkpoint, summary.json) or summary (summary.json only)")
       .def(std::string("all"));
+  s.real("abandon_after",
+         "wall seconds per step above which a stop abandons the step in progress at its next stage "
+         "(the run then keeps each step's start as a checkpoint in memory; docs/checkpoints.md); 0: "
+         "always, a large value: never")
+      .def(0.25)
+      .at_least(0.0);
   return s;
 }
 

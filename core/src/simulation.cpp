@@ -55,10 +55,6 @@ nlohmann::json failure_json(const StepFailure& f, std::size_t step, Real t) {
   return j;
 }
 
-/// Wall time per step (s) above which the run loop keeps the start of each step as a whole
-/// checkpoint in memory, so that a stop may abandon a step in progress (Simulation::run).
-constexpr double kKeepCheckpointAfter = 0.25;
-
 std::string signal_name(int sig) {
   switch (sig) {
     case SIGINT:
@@ -274,6 +270,12 @@ void error_norms(const std::vector<std::pair<std::string, Samples>>& samples, co
 Simulation::Simulation(const Scene& scene, Registry& registry)
     : scene_(scene), registry_(registry), ctx_(scene.context()) {
   ctx_.create = [this](Category c, const Params& p) { return registry_.create(c, p, ctx_); };
+  // Before the domains copy the context: their long loops ask it (docs/checkpoints.md).
+  ctx_.stop_requested = [this] {
+    if (!abandonable_.load(std::memory_order_relaxed)) return false;
+    const std::atomic<int>* flag = interrupt_.load(std::memory_order_relaxed);
+    return flag && flag->load(std::memory_order_relaxed) != 0;
+  };
   for (const auto& name : scene.domain_names()) {
     Context dctx = ctx_;
     dctx.domain_name = name;
@@ -411,6 +413,9 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
   // What a stop by a signal writes besides summary.json: "all" (checkpoint, final.csv),
   // "checkpoint", or "summary" (nothing else).
   const std::string stop_writes = run.has("stop_writes") ? run.string("stop_writes") : "all";
+  // Wall time per step above which the start of each step is kept as a whole checkpoint in
+  // memory, so that a stop may abandon the step in progress (docs/checkpoints.md).
+  const double abandon_after = run.has("abandon_after") ? run.real("abandon_after") : 0.25;
   Integrator integrator(*time_scheme_from_string(run.string("integrator")));
   if (coupling_) coupling_->limit_fv_steps(max_steps);
 
@@ -478,11 +483,19 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
     vtk_series.emplace(opt.output_dir, names);
     if (ctl.restart) vtk_series->resume(snapshot);
   }
-  // Writes the VTK files of snapshot `number` (nullopt: the final state), one domain's
-  // samples at a time, under temporary names until vtk_series->commit().
+  // Writes the VTK files of snapshot `number` (nullopt: the final state), one piece of a
+  // domain's samples at a time, under temporary names until vtk_series->commit().
   auto write_vtk_files = [&](std::optional<std::size_t> number, const std::function<bool()>& stop) {
     vtk_series->begin(number, t, stop);
-    for (std::size_t k = 0; k < domains_.size(); ++k) vtk_series->add(k, samples(k));
+    for (std::size_t k = 0; k < domains_.size(); ++k) {
+      vtk::SampleSource src;
+      src.dim = ctx_.dim;
+      src.size = domains_[k].second->points();
+      src.faces = domains_[k].second->block_faces();
+      src.piece_points = kSamplePiece;
+      src.piece = [this, k](std::size_t b, std::size_t e) { return sample_range(k, b, e); };
+      vtk_series->add(k, src);  // piece by piece: never the domain's samples whole
+    }
   };
 
   if (opt.write_files) {
@@ -496,7 +509,7 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
         : stop_writes == "checkpoint" ? fmt::format("a checkpoint (~{}) and summary.json", bytes_text(ck))
                                       : std::string("summary.json only");
     log().info("a stop by SIGINT/SIGTERM ends the current step (abandons it at its next stage if steps take over "
-               "{} s) and writes {} (run.stop_writes = \"{}\")", kKeepCheckpointAfter, what,
+               "{} s) and writes {} (run.stop_writes = \"{}\")", abandon_after, what,
                stop_writes);
   }
 
@@ -544,7 +557,7 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
   double longest_step_s = 0;
   // The start of the current step, kept so that a failing step is rolled back to it
   // (final.csv holds the last good state and nothing already computed is lost): the state
-  // vectors. Once a step has taken longer than kKeepCheckpointAfter, the whole checkpoint
+  // vectors. Once a step has taken longer than run.abandon_after, the whole checkpoint
   // in memory instead (states, neighbour-list references, coupling geometry: restoring it
   // is a restart), so that a stop can abandon the step in progress at its next stage and
   // still write a checkpoint that restarts bit for bit. The copy costs the same order as
@@ -553,7 +566,7 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
   std::optional<Checkpoint> good_checkpoint;
   Real t_good = 0;
   auto save_good = [&] {
-    if (longest_step_s > kKeepCheckpointAfter) {
+    if (longest_step_s > abandon_after || abandon_after == 0) {
       last_good = {};
       CheckpointClock k = clock;
       k.steps = r.steps;
@@ -581,8 +594,11 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
     }
     return done;
   };
-  // Only a step that started from a kept checkpoint is abandoned.
-  integrator.set_stop([&] { return good_checkpoint.has_value() && interrupted(); });
+  // Only a step that started from a kept checkpoint is abandoned: abandonable_ is set around
+  // such steps only (never while restoring or writing), and the domains' loops and the
+  // integrator read it through Context::stop_requested.
+  interrupt_ = ctl.interrupt;
+  integrator.set_stop(ctx_.stop_requested);
   save_good();
 
   // A snapshot due at the checkpoint's time (a stop came while it was being written).
@@ -615,8 +631,10 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
     dt_max = std::max(dt_max, dt);
     dt_last = dt;
     dt = std::min(dt, end_time - t);
+    abandonable_ = good_checkpoint.has_value();
     std::optional<StepFailure> f =
         coupling_ ? coupling_->advance(integrator, t, dt, cfl) : integrator.step(ptrs, names, t, dt);
+    abandonable_ = false;
     if (f && f->abandoned) {
       // A stop during a long step: back to its start, which the stop then writes.
       roll_back();
@@ -661,6 +679,7 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
                  r.steps, dt, progress_duration_text(el), progress_duration_text(eta));
     }
   }
+  interrupt_ = nullptr;  // the run's control block is not ours after the loop
   const bool stopping = r.signal && !r.failure;
   const auto stop_began = Clock::now();
   // A stop ends within 5 s of the signal (docs/checkpoints.md): final.csv gets what is left

@@ -99,6 +99,11 @@ class Appended {
   template <class T>
   void raw(const std::vector<T>& v) {
     header(v.size() * sizeof(T));
+    payload(v);
+  }
+  /// The values of v, after a header() that counted them (one piece of an array).
+  template <class T>
+  void payload(const std::vector<T>& v) {
     const char* p = reinterpret_cast<const char*>(v.data());
     std::size_t left = v.size() * sizeof(T);
     while (left > 0) {
@@ -111,8 +116,13 @@ class Appended {
   /// `count` values f(0), ..., f(count - 1), of type T (8 or 4 bytes).
   template <class T, class F>
   void values(std::size_t count, F f) {
-    static_assert(sizeof(T) == 8 || sizeof(T) == 4);
     header(count * sizeof(T));
+    values_payload<T>(count, f);
+  }
+  /// f(0), ..., f(count - 1) after a header() that counted them (one piece of an array).
+  template <class T, class F>
+  void values_payload(std::size_t count, F f) {
+    static_assert(sizeof(T) == 8 || sizeof(T) == 4);
     std::array<T, kChunk> buf{};
     std::size_t used = 0;
     for (std::size_t i = 0; i < count; ++i) {
@@ -130,20 +140,28 @@ class Appended {
   const Put& put_;
 };
 
-void check_samples(const Samples& s) {
-  const std::size_t n = s.size();
-  if (s.dim < 1 || s.dim > 3) throw std::invalid_argument(fmt::format("vtk: dimension {} is not 1, 2 or 3", s.dim));
-  const auto ud = static_cast<std::size_t>(s.dim);
+/// The arrays of one piece of `points` points (of the whole domain, or of a slice).
+void check_piece(const Samples& s, int dim, std::size_t points) {
+  if (s.dim != dim) throw std::invalid_argument(fmt::format("vtk: a piece of dimension {} in a {}D domain", s.dim, dim));
+  const auto ud = static_cast<std::size_t>(dim);
   auto need = [&](const char* what, std::size_t have, std::size_t want) {
     if (have != want)
       throw std::invalid_argument(fmt::format("vtk: samples have {} {} values for {} points (expected {})", have,
-                                              what, n, want));
+                                              what, points, want));
   };
-  need("x", s.x.size(), n * ud);
-  need("v", s.v.size(), n * ud);
-  need("p", s.p.size(), n);
-  need("weight", s.weight.size(), n);
-  if (!s.volume.empty()) need("volume", s.volume.size(), n);
+  need("rho", s.rho.size(), points);
+  need("x", s.x.size(), points * ud);
+  need("v", s.v.size(), points * ud);
+  need("p", s.p.size(), points);
+  need("weight", s.weight.size(), points);
+  if (!s.volume.empty()) need("volume", s.volume.size(), points);
+}
+
+/// The domain as a whole: its dimension and, for a block, faces that make its cell count.
+void check_source(const SampleSource& s) {
+  if (s.dim < 1 || s.dim > 3) throw std::invalid_argument(fmt::format("vtk: dimension {} is not 1, 2 or 3", s.dim));
+  if (!s.piece) throw std::invalid_argument("vtk: a sample source without a piece function");
+  const auto ud = static_cast<std::size_t>(s.dim);
   if (!s.is_block()) {
     for (std::size_t d = 1; d < 3; ++d)
       if (!s.faces[d].empty()) throw std::invalid_argument("vtk: faces along y or z but none along x");
@@ -158,9 +176,9 @@ void check_samples(const Samples& s) {
       throw std::invalid_argument(fmt::format("vtk: a {}D block has faces along axis {}", s.dim, d));
     if (d < ud) cells *= f.size() - 1;
   }
-  if (cells != n)
+  if (cells != s.size)
     throw std::invalid_argument(fmt::format("vtk: a block of {} cells (faces {} x {} x {}) has {} samples", cells,
-                                            s.faces[0].size(), s.faces[1].size(), s.faces[2].size(), n));
+                                            s.faces[0].size(), s.faces[1].size(), s.faces[2].size(), s.size));
 }
 
 std::string field_data_xml(const DomainTag& tag, std::string_view indent) {
@@ -188,13 +206,24 @@ std::string field_data_xml(const DomainTag& tag, std::string_view indent) {
   return s;
 }
 
-void write_impl(const Put& put, const Samples& s, const DomainTag& tag) {
-  check_samples(s);
-  const std::size_t n = s.size();
+void write_impl(const Put& put, const SampleSource& s, const DomainTag& tag) {
+  check_source(s);
+  const std::size_t n = s.size;
   const auto ud = static_cast<std::size_t>(s.dim);
   const bool block = s.is_block();
-  const std::vector<Real>& volume = s.volume.empty() ? s.weight : s.volume;
   const std::uint64_t reals = n * sizeof(Real);
+  const std::size_t step = std::max<std::size_t>(1, s.piece_points);
+  // Each array of the appended section is written piece by piece: one piece of the domain's
+  // samples in memory at a time (docs/output.md), the same bytes as the whole at once.
+  const auto for_pieces = [&](const auto& f) {
+    for (std::size_t b = 0; b < n; b += step) {
+      const std::size_t e = std::min(n, b + step);
+      const Samples p = s.piece(b, e);
+      check_piece(p, s.dim, e - b);
+      f(p);
+    }
+  };
+  const auto volume_of = [](const Samples& p) -> const std::vector<Real>& { return p.volume.empty() ? p.weight : p.volume; };
 
   // The arrays in the order of the appended section.
   std::vector<ArraySpec> data = {{"Float64", "rho", 1, reals},    {"Float64", "p", 1, reals},
@@ -255,15 +284,26 @@ void write_impl(const Put& put, const Samples& s, const DomainTag& tag) {
   put(h);
 
   Appended out(put);
-  out.raw(s.rho);
-  out.raw(s.p);
-  out.values<Real>(3 * n, [&](std::size_t i) {
-    const std::size_t d = i % 3;
-    return d < ud ? s.v[(i / 3) * ud + d] : Real{0};
+  out.header(reals);
+  for_pieces([&](const Samples& p) { out.payload(p.rho); });
+  out.header(reals);
+  for_pieces([&](const Samples& p) { out.payload(p.p); });
+  out.header(3 * reals);
+  for_pieces([&](const Samples& p) {
+    out.values_payload<Real>(3 * p.size(), [&](std::size_t i) {
+      const std::size_t d = i % 3;
+      return d < ud ? p.v[(i / 3) * ud + d] : Real{0};
+    });
   });
-  out.raw(volume);
-  out.values<Real>(n, [&](std::size_t i) { return s.rho[i] * volume[i]; });
-  out.raw(s.weight);
+  out.header(reals);
+  for_pieces([&](const Samples& p) { out.payload(volume_of(p)); });
+  out.header(reals);
+  for_pieces([&](const Samples& p) {
+    const auto& vol = volume_of(p);
+    out.values_payload<Real>(p.size(), [&](std::size_t i) { return p.rho[i] * vol[i]; });
+  });
+  out.header(reals);
+  for_pieces([&](const Samples& p) { out.payload(p.weight); });
   out.values<std::int32_t>(n, [&](std::size_t) { return tag.id; });
   if (block) {
     for (std::size_t d = 0; d < 3; ++d) {
@@ -271,9 +311,12 @@ void write_impl(const Put& put, const Samples& s, const DomainTag& tag) {
       else out.values<Real>(1, [](std::size_t) { return Real{0}; });
     }
   } else {
-    out.values<Real>(3 * n, [&](std::size_t i) {
-      const std::size_t d = i % 3;
-      return d < ud ? s.x[(i / 3) * ud + d] : Real{0};
+    out.header(3 * reals);
+    for_pieces([&](const Samples& p) {
+      out.values_payload<Real>(3 * p.size(), [&](std::size_t i) {
+        const std::size_t d = i % 3;
+        return d < ud ? p.x[(i / 3) * ud + d] : Real{0};
+      });
     });
     out.values<std::int64_t>(n, [](std::size_t i) { return static_cast<std::int64_t>(i); });
     out.values<std::int64_t>(n, [](std::size_t i) { return static_cast<std::int64_t>(i + 1); });
@@ -309,17 +352,30 @@ std::optional<std::string> attribute(std::string_view element, std::string_view 
 
 }  // namespace
 
-const char* extension(const Samples& s) { return s.is_block() ? "vtr" : "vtp"; }
+SampleSource whole(const Samples& s) {
+  check_piece(s, s.dim, s.size());
+  SampleSource src;
+  src.dim = s.dim;
+  src.size = s.size();
+  src.faces = s.faces;
+  src.piece = [&s](std::size_t b, std::size_t e) { return slice(s, b, e); };
+  return src;
+}
 
-void write(AtomicFile& out, const Samples& s, const DomainTag& tag) {
+const char* extension(const Samples& s) { return s.is_block() ? "vtr" : "vtp"; }
+const char* extension(const SampleSource& s) { return s.is_block() ? "vtr" : "vtp"; }
+
+void write(AtomicFile& out, const SampleSource& s, const DomainTag& tag) {
   const Put put = [&out](std::string_view b) { out.write(b); };
   write_impl(put, s, tag);
 }
 
+void write(AtomicFile& out, const Samples& s, const DomainTag& tag) { write(out, whole(s), tag); }
+
 std::string to_string(const Samples& s, const DomainTag& tag) {
   std::string text;
   const Put put = [&text](std::string_view b) { text.append(b); };
-  write_impl(put, s, tag);
+  write_impl(put, whole(s), tag);
   return text;
 }
 
@@ -411,7 +467,9 @@ void Series::begin(std::optional<std::size_t> number, Real t, std::function<bool
   open_ = true;
 }
 
-void Series::add(std::size_t k, const Samples& s) {
+void Series::add(std::size_t k, const Samples& s) { add(k, whole(s)); }
+
+void Series::add(std::size_t k, const SampleSource& s) {
   if (!open_) throw std::logic_error("vtk::Series::add before begin");
   const std::string& name = names_.at(k);
   const char* ext = extension(s);

@@ -98,7 +98,7 @@ TEST(Scene, DidYouMeanForKeyChoiceAndComponent) {
   ASSERT_EQ(e.size(), 4u);
   EXPECT_EQ(e[0], "scene.toml:1:1: error: missing required key run.end_time (real: simulated end time (s))");
   EXPECT_EQ(e[1],
-            "scene.toml:2:1: error: unknown key run.end_tme; did you mean 'end_time'? valid: cfl, checkpoint_every, "
+            "scene.toml:2:1: error: unknown key run.end_tme; did you mean 'end_time'? valid: abandon_after, cfl, checkpoint_every, "
             "checkpoint_keep, checkpoint_wall_interval, dimension, end_time, "
             "integrator, max_steps, output_every, stop_writes");
   EXPECT_EQ(e[2],

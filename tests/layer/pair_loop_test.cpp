@@ -123,6 +123,21 @@ void expect_serial_sums(const Problem<D>& pb, std::size_t block_failure_at = sta
       ASSERT_EQ(sa[p], ra[p]) << "point " << p << ", " << threads << " threads";  // bitwise
       ASSERT_EQ(sb[p], rb[p]) << "point " << p << ", " << threads << " threads";
     }
+    // Without the transpose (what a scatter-only user builds): the same runs, slices and
+    // shared marks, so the same scatter; also on the one-slice path (parallel_min above
+    // the list).
+    for (const std::size_t pmin : {std::size_t{0}, pb.pairs.size() + 1}) {
+      PairIndex full, bare;
+      full.build(pb.pairs.i, pb.pairs.j, pb.owned, pmin);
+      bare.build(pb.pairs.i, pb.pairs.j, pb.owned, pmin, /*transpose=*/false);
+      EXPECT_TRUE(full.transposed());
+      EXPECT_FALSE(bare.transposed());
+      ASSERT_EQ(bare.slices(), full.slices()) << threads << " threads";
+      for (std::size_t t = 0; t <= bare.slices(); ++t) ASSERT_EQ(bare.slice_begin(t), full.slice_begin(t));
+      for (std::size_t p = 0; p <= pb.owned; ++p) ASSERT_EQ(bare.run_begin(p), full.run_begin(p)) << p;
+      for (std::size_t p = 0; p < pb.owned; ++p) ASSERT_EQ(bare.shared(p), full.shared(p)) << p;
+      EXPECT_LE(bare.bytes(), full.bytes());
+    }
     // The gather in list order: the same sums of a quantity symmetric in the pair.
     std::vector<Real> gathered(pb.owned, 0.0);
     pelton::layer::for_each_owned(pb.owned, 0, [&](std::size_t p) {
@@ -158,6 +173,62 @@ TEST(LayerOrderedScatter, ReportsTheFirstFailingPairOfTheList) {
   const Problem<2> pb(3000, 3000, 0.05, 4);
   ASSERT_GT(pb.pairs.size(), 5000u);
   expect_serial_sums(pb, 4321);
+}
+
+// A stop request (Context::stop_requested) ends the loop at its next poll, every
+// stop_every_blocks blocks: the blocks after it are not computed and stopped() says so; the
+// next run without a request is whole and gives the sums of a run that was never stopped.
+TEST(LayerOrderedScatter, StopRequestEndsTheLoopEarlyAndTheNextRunIsWhole) {
+  const Problem<2> pb(20000, 20000, 0.02, 8);
+  using Scatter = OrderedScatter<Terms, Scratch>;
+  const std::size_t blocks = (pb.pairs.size() + Scatter::block_pairs - 1) / Scatter::block_pairs;
+  ASSERT_GT(blocks, 3 * Scatter::stop_every_blocks);
+  const int before = omp_get_max_threads();
+  omp_set_num_threads(1);
+  PairIndex index;
+  index.build(pb.pairs.i, pb.pairs.j, pb.owned, 0, /*transpose=*/false);
+  std::size_t computed = 0;
+  const auto run = [&](Scatter& scatter, std::vector<Real>& sa, std::vector<Real>& sb) {
+    Sink sink{&sa, &sb};
+    computed = 0;
+    (void)scatter.run(
+        index, pb.pairs.i, pb.pairs.j, sink, [](Scratch&) {},
+        [&](std::size_t, std::size_t, Scratch&) {
+          ++computed;
+          return static_cast<std::size_t>(-1);
+        },
+        [&](std::size_t k, std::size_t, std::size_t, std::size_t, const Scratch&, auto to_j) {
+          if (to_j.owned()) to_j(pb.term_j(k));
+          return pb.term_i(k);
+        });
+  };
+  std::vector<Real> ra(pb.owned), rb(pb.owned), a(pb.owned), b(pb.owned);
+  Scatter never;
+  run(never, ra, rb);
+  EXPECT_FALSE(never.stopped());
+  EXPECT_EQ(computed, blocks);
+
+  bool request = true;
+  std::size_t asked = 0;
+  Scatter scatter;
+  scatter.set_stop([&] {
+    ++asked;
+    return request;
+  });
+  run(scatter, a, b);
+  EXPECT_TRUE(scatter.stopped());
+  EXPECT_EQ(asked, 1u);
+  EXPECT_EQ(computed, Scatter::stop_every_blocks - 1) << "the first poll ends the loop";
+  request = false;
+  run(scatter, a, b);
+  EXPECT_FALSE(scatter.stopped());
+  EXPECT_EQ(computed, blocks);
+  EXPECT_EQ(asked, 1 + blocks / Scatter::stop_every_blocks);
+  for (std::size_t p = 0; p < pb.owned; ++p) {
+    ASSERT_EQ(a[p], ra[p]) << p;  // bitwise
+    ASSERT_EQ(b[p], rb[p]) << p;
+  }
+  omp_set_num_threads(before);
 }
 
 // Few points, many threads: slices without pairs or without points still work.

@@ -69,15 +69,15 @@ TEST_P(SamplePieces, PiecesEndToEndAreTheWholeSamplesBitForBit) {
 INSTANTIATE_TEST_SUITE_P(
     Output, SamplePieces,
     ::testing::Values(
-        PieceCase{"sph_1d", "shock_tube_sph.toml", {"domains.sph.particles=150000", "run.end_time=1e-9"}},
+        PieceCase{"sph_1d", "shock_tube_sph.toml", {"domains.sph.particles=20000", "run.end_time=1e-9"}},
         PieceCase{"fv_2d",
                   "shock_tube_fv.toml",
-                  {"run.dimension=2", "geometry.lower=[0, 0]", "geometry.upper=[1, 0.3]", "domains.fv.cells=500",
+                  {"run.dimension=2", "geometry.lower=[0, 0]", "geometry.upper=[1, 0.3]", "domains.fv.cells=200",
                    "run.end_time=1e-8"}},
         PieceCase{"coupled_1d",
                   "shock_tube_coupled.toml",
-                  {"domains.sph.particles=100000", "domains.fv.cells=20000", "run.end_time=1e-9"}},
-        PieceCase{"sph_2d", "taylor_green_2d.toml", {"domains.sph.particles=300", "run.end_time=1e-4"}}),
+                  {"domains.sph.particles=20000", "domains.fv.cells=4000", "run.end_time=1e-9"}},
+        PieceCase{"sph_2d", "taylor_green_2d.toml", {"domains.sph.particles=100", "run.end_time=1e-3"}}),
     [](const auto& p) { return std::string(p.param.name); });
 
 }  // namespace

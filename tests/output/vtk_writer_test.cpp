@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <bit>
 #include <cstdint>
 #include <cstring>
@@ -225,6 +226,44 @@ TEST(VtkWriter, InconsistentSamplesAreRefusedNotWritten) {
   Samples v = points(1, 3, true);
   v.volume.pop_back();
   EXPECT_THROW((void)vtk::to_string(v, {}), std::invalid_argument);
+}
+
+/// The file written from a source that hands out pieces of `piece` points of `s`, counting
+/// the largest piece asked for.
+std::string written_in_pieces(const Samples& s, std::size_t piece, std::size_t& largest) {
+  const auto dir = temp_dir("pieces");
+  vtk::SampleSource src;
+  src.dim = s.dim;
+  src.size = s.size();
+  src.faces = s.faces;
+  src.piece_points = piece;
+  largest = 0;
+  src.piece = [&](std::size_t b, std::size_t e) {
+    largest = std::max(largest, e - b);
+    return pelton::slice(s, b, e);
+  };
+  {
+    pelton::AtomicFile f(dir / "d.vtx");
+    vtk::write(f, src, {1, kNames, 2.5e-5});
+    f.commit();
+  }
+  const std::string text = pelton::test::slurp(dir / "d.vtx");
+  fs::remove_all(dir);
+  return text;
+}
+
+// The run loop writes VTK files from Domain::sample_range() pieces (one piece in memory):
+// every array written piece by piece gives the bytes of the whole samples at once.
+TEST(VtkWriter, FileWrittenPieceByPieceHasTheBytesOfTheWholeSamples) {
+  for (const Samples& s : {points(1, 50, false), points(2, 37, true), points(3, 33, true),
+                           block(2, {{0.0, 0.1, 0.25, 0.3, 0.4, 0.5, 0.6, 0.7}, {1.0, 1.5, 2.0, 2.5}})}) {
+    const std::string whole = vtk::to_string(s, {1, kNames, 2.5e-5});
+    for (std::size_t piece : {std::size_t{1}, std::size_t{7}, s.size()}) {
+      std::size_t largest = 0;
+      EXPECT_EQ(written_in_pieces(s, piece, largest), whole) << s.dim << "D, pieces of " << piece;
+      EXPECT_LE(largest, piece);
+    }
+  }
 }
 
 TEST(VtkWriter, FileNamesOfSnapshotsAreOutputsOfARun) {

@@ -129,12 +129,13 @@ TEST_P(Interrupt, SignalWritesCheckpointAndSummaryAndTheRestartLosesNothing) {
   fs::remove_all(dir);
 }
 
-// The shock tube as a 3D box of 100 x 10 x 10 particles: steps of about half a second on
-// one core (over the 0.25 s from which the run loop keeps each step's start as an
-// in-memory checkpoint), eight steps in all.
+// The shock tube as a 3D box of 100 x 10 x 10 particles: steps of 0.2 to 0.5 s on one
+// core, eleven in all. run.abandon_after = 0 keeps each step's start as an in-memory
+// checkpoint whatever the machine's speed (by default from steps of 0.25 s on).
 const std::vector<std::string> kLongSteps = {"--set", "run.dimension=3",          "--set", "geometry.lower=[0, 0, 0]",
                                              "--set", "geometry.upper=[1, 0.1, 0.1]", "--set", "domains.sph.particles=100",
-                                             "--set", "run.end_time=4.4e-5",       "--set", "run.output_every=1e-5"};
+                                             "--set", "run.end_time=4.4e-5",       "--set", "run.output_every=1e-5",
+                                             "--set", "run.abandon_after=0"};
 
 std::vector<std::string> long_step_args(const fs::path& out, const std::vector<std::string>& extra = {}) {
   std::vector<std::string> a = {PELTON_BINARY, "--log-level", "warn", "run", kScene, "--no-progress", "--output", out.string()};
@@ -148,10 +149,9 @@ TEST(InterruptLongStep, SignalAbandonsTheStepInProgressAndTheRestartLosesNothing
   const auto cut = dir / "interrupted";
   const pid_t run = spawn(long_step_args(cut));
   ASSERT_GT(run, 0);
-  // profile_0001 comes after two steps: the steps are long by then; the signal lands in
-  // the next one.
+  // profile_0001 is renamed into place at the end of step 3: the signal follows within a few
+  // ms, in the first stage of step 4 (a stage takes 0.1 s or more), and abandons it.
   ASSERT_TRUE(wait_for(cut / "profile_0001.csv", std::chrono::seconds(300))) << "the run never got going";
-  std::this_thread::sleep_for(std::chrono::milliseconds(100));
   const auto t0 = std::chrono::steady_clock::now();
   ASSERT_EQ(::kill(run, SIGTERM), 0);
   ASSERT_EQ(wait_exit(run), 143);

@@ -239,3 +239,34 @@ renormalise = true
 }
 
 }  // namespace
+
+// A stop request during a long step (Context::stop_requested, docs/checkpoints.md): the
+// right-hand side returns a failure instead of finishing its pair loops, a state change
+// skips its neighbour search, and once the request is gone the same right-hand side comes
+// out to the bit, in 1D and 2D.
+TEST_F(SphPlugin, StopRequestEndsTheRightHandSideEarlyAndLeavesNothingBehind) {
+  for (const bool two_d : {false, true}) {
+    const std::string text = read_scene("shock_tube_sph.toml");
+    std::vector<pelton::Override> ov;
+    if (two_d)  // 300 x 60 particles: enough pairs for the pair loops to poll the request
+      ov = {pelton::parse_override("run.dimension=2"), pelton::parse_override("geometry.lower=[0, 0]"),
+            pelton::parse_override("geometry.upper=[1, 0.2]"), pelton::parse_override("domains.sph.particles=300")};
+    const pelton::Scene scene = pelton::Scene::parse(text, "test.toml", ov, reg_);
+    pelton::Context ctx = scene.context();
+    bool request = false;
+    ctx.stop_requested = [&] { return request; };
+    ctx.create = [&](pelton::Category c, const pelton::Params& p) { return reg_.create(c, p, ctx); };
+    auto d = reg_.create<pelton::Domain>(scene.domain("sph"), ctx);
+    const std::size_t n = d->state().size();
+    std::vector<pelton::Real> ref(n), k(n, 0.0);
+    ASSERT_FALSE(d->rhs(0.0, ref));
+    request = true;
+    const auto f = d->rhs(0.0, k);
+    ASSERT_TRUE(f.has_value());
+    EXPECT_EQ(f->what, "stopped at a stop request");
+    d->state_changed(0.0);  // skips the search: the step would be rolled back
+    request = false;
+    ASSERT_FALSE(d->rhs(0.0, k));
+    for (std::size_t i = 0; i < n; ++i) ASSERT_EQ(k[i], ref[i]) << i << (two_d ? " (2D)" : " (1D)");
+  }
+}

@@ -37,6 +37,12 @@ struct Context {
   /// The ranks this run is spread over: reductions, halo exchange, ownership
   /// (docs/adr/0008-core-point-and-mesh-layer.md). Serial unless a driver sets another.
   std::shared_ptr<Communicator> comm = serial_communicator();
+  /// True once the run wants the step in progress abandoned (a stop during a long step,
+  /// docs/checkpoints.md): long loops over points (the layer's pair loop and neighbour
+  /// search) ask it now and then and may return early, leaving their results unfinished;
+  /// rhs() then returns a Failure and the run rolls back to the step's start. Empty: never.
+  std::function<bool()> stop_requested;
+  [[nodiscard]] bool stop_now() const { return stop_requested && stop_requested(); }
   /// Creates a nested component (kernel, riemann, ...) from its validated Params; the
   /// returned object keeps its plugin library loaded.
   std::function<std::shared_ptr<void>(Category, const Params&)> create;
@@ -217,6 +223,9 @@ class Domain {
   [[nodiscard]] virtual Samples sample_range(std::size_t begin, std::size_t end) const {
     return slice(samples(), begin, end);
   }
+  /// A Cartesian block's faces along each axis (samples().faces) without its samples;
+  /// empty for a point set. The default takes them from samples().
+  [[nodiscard]] virtual std::array<std::vector<Real>, 3> block_faces() const { return samples().faces; }
   /// Finite values, rho > 0, volumes > 0.
   [[nodiscard]] virtual std::optional<Failure> check() const = 0;
   /// What the domain has allocated and why (blocks it does not need are absent, or listed

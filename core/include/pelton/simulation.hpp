@@ -95,9 +95,9 @@ class Simulation {
   [[nodiscard]] Samples samples(std::size_t k) const;
   /// Points [begin, end) of samples(k), without faces.
   [[nodiscard]] Samples sample_range(std::size_t k, std::size_t begin, std::size_t end) const;
-  /// Points per piece when output streams a domain (sample_range): 64 Ki points, about
-  /// 3.5 MB of samples in 3D, against the domain's hundreds of bytes per point.
-  static constexpr std::size_t kSamplePiece = std::size_t{1} << 16;
+  /// Points per piece when output streams a domain (sample_range): 8192 points, 0.3 to
+  /// 0.6 MB of samples, a constant that stays small against the run even at 1e5 points.
+  static constexpr std::size_t kSamplePiece = std::size_t{1} << 13;
   /// Calls f(domain index, piece) for every domain's samples in pieces of kSamplePiece
   /// points, in order: one piece in memory at a time.
   void for_each_sample_piece(const std::function<void(std::size_t, const Samples&)>& f) const;
@@ -120,6 +120,10 @@ class Simulation {
   const Scene& scene_;
   Registry& registry_;
   Context ctx_;
+  /// Context::stop_requested is true while a step that may be abandoned runs (its start is
+  /// kept as a checkpoint) and the run's interrupt flag is set.
+  std::atomic<bool> abandonable_{false};
+  std::atomic<const std::atomic<int>*> interrupt_{nullptr};
   std::vector<std::pair<std::string, std::shared_ptr<Domain>>> domains_;
   std::unique_ptr<CouplingManager> coupling_;
   std::shared_ptr<Interpolator> interpolator_;

@@ -4,6 +4,7 @@
 // Cartesian FV block, Samples::is_block()), with raw appended binary data (UInt64 block
 // headers, Float64 values), and a ParaView collection snapshots.pvd listing every snapshot
 // of a run with its time. docs/output.md describes the files.
+#include <array>
 #include <cstddef>
 #include <filesystem>
 #include <functional>
@@ -26,8 +27,23 @@ struct DomainTag {
   std::optional<Real> time;                   ///< simulated time (FieldData "TimeValue")
 };
 
+/// A domain's samples read in pieces (Domain::sample_range()): the writer holds one piece
+/// at a time and writes each array piece by piece (the same bytes as the whole at once).
+/// `dim`, `size` and a block's `faces` describe the whole domain.
+struct SampleSource {
+  int dim = 1;
+  std::size_t size = 0;
+  std::array<std::vector<Real>, 3> faces;  ///< a block's faces per axis; empty for points
+  std::function<Samples(std::size_t begin, std::size_t end)> piece;  ///< points [begin, end)
+  std::size_t piece_points = std::size_t{1} << 13;
+  [[nodiscard]] bool is_block() const { return !faces[0].empty(); }
+};
+/// A source over samples held whole (valid while `s` lives).
+[[nodiscard]] SampleSource whole(const Samples& s);
+
 /// "vtp" for a point set, "vtr" for a Cartesian block.
 [[nodiscard]] const char* extension(const Samples& s);
+[[nodiscard]] const char* extension(const SampleSource& s);
 
 /// Streams one domain's samples as a VTK XML file into `out` (the caller commits it).
 /// Arrays: rho, p, velocity (3 components, zero-padded below 3D), volume (Samples::volume,
@@ -36,6 +52,7 @@ struct DomainTag {
 /// block's faces as coordinates). Throws std::invalid_argument for inconsistent samples
 /// (array sizes, a block whose cell count is not the product of its face counts).
 void write(AtomicFile& out, const Samples& s, const DomainTag& tag);
+void write(AtomicFile& out, const SampleSource& s, const DomainTag& tag);
 /// The same bytes as a string (tests, small outputs).
 [[nodiscard]] std::string to_string(const Samples& s, const DomainTag& tag);
 
@@ -85,6 +102,8 @@ class Series {
   void begin(std::optional<std::size_t> number, Real t, std::function<bool()> stop = {});
   /// Writes domain k's file of the current snapshot (under a temporary name).
   void add(std::size_t k, const Samples& s);
+  /// The same from a source read in pieces (what the run loop uses).
+  void add(std::size_t k, const SampleSource& s);
   /// Puts every file of the snapshot in place and rewrites the collection. The final state is
   /// listed unless the last snapshot listed has its time (the same state). Throws
   /// std::runtime_error when a file cannot be written (disk full), never WriteInterrupted.

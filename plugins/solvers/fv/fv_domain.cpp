@@ -879,11 +879,17 @@ Totals FvDomain::totals() const {
 
 Samples FvDomain::samples() const {
   Samples s = sample_range(0, n_);
+  s.faces = block_faces();
+  return s;
+}
+
+std::array<std::vector<Real>, 3> FvDomain::block_faces() const {
+  std::array<std::vector<Real>, 3> faces;
   for (int d = 0; d < dim_; ++d) {
     const auto f = block_.faces(d);
-    s.faces[static_cast<std::size_t>(d)].assign(f.begin(), f.end());
+    faces[static_cast<std::size_t>(d)].assign(f.begin(), f.end());
   }
-  return s;
+  return faces;
 }
 
 Samples FvDomain::sample_range(std::size_t begin, std::size_t end) const {

@@ -84,6 +84,7 @@ class FvDomain final : public Domain, public MeshCoupling {
   [[nodiscard]] Totals totals() const override;
   [[nodiscard]] Samples samples() const override;
   [[nodiscard]] Samples sample_range(std::size_t begin, std::size_t end) const override;
+  [[nodiscard]] std::array<std::vector<Real>, 3> block_faces() const override;
   [[nodiscard]] std::optional<Failure> check() const override;
   [[nodiscard]] MeshCoupling* mesh_coupling() override { return this; }
   [[nodiscard]] std::vector<MemoryUse> memory() const override;

@@ -1,2 +1,2 @@
-pelton_add_plugin(pelton_solver_sph_ale PLUGIN sph-ale COMPONENTS solver/sph-ale
+pelton_add_plugin(pelton_solver_sph_ale PLUGIN sph-ale SIMD COMPONENTS solver/sph-ale
                   SOURCES sph_ale_plugin.cpp)

@@ -166,16 +166,40 @@ inline void position_rate_and_gravity(const Real* v0, Real m, const V<D>& g, Rea
 
 /// docs/theory.md §5.1 (paper eq. 2 in difference form): a pair's contribution to the
 /// MUSCL gradients of point p, vol_other (f_j - f_i) gradW_ij (the same for i and j: both
-/// the difference and gradW flip sign).
+/// the difference and gradW flip sign). The pair part (gradient_pair()) is computed once
+/// per pair; each of its two points then takes its term with its vol_other
+/// (gradient_terms()), the same bits as computing all of it per point.
+template <int D>
+struct GradientPair {
+  V<D> gw;
+  Real drho;
+  M<D> dg;  // (v_j - v_i) gradW_ij^T
+};
 template <int D, class N>
-PELTON_ALWAYS_INLINE inline void add_gradient_terms(Real vol_other, Real g, const N& n, Real rho_i, Real rho_j, const Real* v_i,
-                               const Real* v_j, V<D>& gr, M<D>& gv) {
-  const V<D> gw = g * n;
-  const Real drho = rho_j - rho_i;
+PELTON_ALWAYS_INLINE inline GradientPair<D> gradient_pair(Real g, const N& n, Real rho_i, Real rho_j, const Real* v_i,
+                                                          const Real* v_j) {
+  GradientPair<D> p;
+  p.gw = g * n;
+  p.drho = rho_j - rho_i;
   const V<D> dv = Eigen::Map<const V<D>>(v_j) - Eigen::Map<const V<D>>(v_i);
-  const M<D> dg = dv * gw.transpose();
-  gr += (vol_other * drho) * gw;
-  gv += vol_other * dg;
+  p.dg = dv * p.gw.transpose();
+  return p;
+}
+
+/// What a pair adds to one point's gradient sums: grad rho and grad v.
+template <int D>
+struct GradientTerms {
+  V<D> gr = V<D>::Zero();
+  M<D> gv = M<D>::Zero();
+  PELTON_ALWAYS_INLINE GradientTerms& operator+=(const GradientTerms& o) {
+    gr += o.gr;
+    gv += o.gv;
+    return *this;
+  }
+};
+template <int D>
+PELTON_ALWAYS_INLINE inline GradientTerms<D> gradient_terms(Real vol_other, const GradientPair<D>& p) {
+  return {V<D>((vol_other * p.drho) * p.gw), M<D>(vol_other * p.dg)};
 }
 
 /// docs/theory.md §2.7: a pair's term of the moment matrix
@@ -183,6 +207,11 @@ PELTON_ALWAYS_INLINE inline void add_gradient_terms(Real vol_other, Real g, cons
 template <int D, class N>
 PELTON_ALWAYS_INLINE inline M<D> moment_term(Real g, Real r, const N& n) {
   return M<D>((g * r) * (n * n.transpose()));
+}
+/// The term of one point: vol_other times the pair's moment_term().
+template <int D>
+PELTON_ALWAYS_INLINE inline M<D> moment_term_of(Real vol_other, const M<D>& moment) {
+  return M<D>(vol_other * moment);
 }
 
 /// docs/theory.md §2.7: L_i = A_i^-1, symmetrised; the plain gradient (L = I) where A_i is

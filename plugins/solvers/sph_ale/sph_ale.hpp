@@ -15,10 +15,11 @@
 //   neighbours only. The pair list (each pair i < j once, sorted by i) is a
 //   layer::VerletPairs (cell search with a skin, reused while particles move less than
 //   half of it, filtered at every use, so it always equals a fresh search). Per-particle
-//   sums go through a layer::PairIndex (gather, in list order) or a
-//   layer::OrderedScatter (each pair once, reconstruction and one RiemannSolver::solve()
-//   per block of 1024 pairs, terms added to both particles, docs/adr/0007); both give the
-//   serial loop's sums, to the bit, for any number of threads.
+//   sums (moment matrices, MUSCL gradients, the fluxes) go through a
+//   layer::OrderedScatter over the layer::PairIndex's slices (each pair once, its terms
+//   added to both particles; for the fluxes reconstruction and one RiemannSolver::solve()
+//   per block of 1024 pairs, docs/adr/0007): the serial loop's sums, to the bit, for any
+//   number of threads.
 // - this file: the state, the Domain and ParticleCoupling interfaces, and which physics
 //   runs in which loop.
 // A pair with a halo point updates the particle alone. The flux is added to i and
@@ -49,6 +50,7 @@
 #include "pelton/limiter.hpp"
 #include "pelton/parallel.hpp"
 #include "pelton/riemann.hpp"
+#include "pelton/simd.hpp"
 #include "physics.hpp"
 #include "settings.hpp"
 
@@ -68,7 +70,13 @@ class SphAle final : public Domain, public ParticleCoupling {
         kernel_(std::move(kernel)),
         riemann_(std::move(riemann)),
         comm_(ctx.comm ? ctx.comm : serial_communicator()),
+        stop_(ctx.stop_requested),
         images_(mirrored_axes(ctx), face_planes(ctx.bounds)) {
+    // A stop during a long step (Context::stop_requested) ends the pair loops early; rhs()
+    // then returns a failure and the run rolls the step back.
+    scatter_.set_stop(stop_);
+    grad_scatter_.set_stop(stop_);
+    moment_scatter_.set_stop(stop_);
     if (ctx.dim != D) throw std::invalid_argument("sph-ale: context dimension differs from the template");
     if (!kernel_ || !riemann_) throw std::invalid_argument("sph-ale: kernel and Riemann solver required");
     if (!ctx.initial) throw std::invalid_argument("sph-ale: no initial condition");
@@ -136,11 +144,13 @@ class SphAle final : public Domain, public ParticleCoupling {
   [[nodiscard]] std::optional<Failure> rhs(Real t, std::span<Real> dudt) override {
     if (dudt.size() != state_.size()) throw std::invalid_argument("sph-ale: rhs size mismatch");
     if (geometry_dirty_ || geometry_overlap_ != overlap_active_) build_geometry();
+    if (stopping()) return failure(0, "stopped at a stop request");
     pts_.exchange(*comm_, pts_.rho, 1);  // remote halo (none in a serial run)
     pts_.exchange(*comm_, pts_.v, D);
     pts_.exchange(*comm_, pts_.v0, D);
     ghost_states(t);
     if (set_.limiter != Limiter::none) gradients();
+    if (stopping()) return failure(0, "stopped at a stop request");
     std::size_t failed = 0;
     switch (set_.limiter) {
       case Limiter::none: failed = pair_fluxes<Limiter::none>(dudt); break;
@@ -149,6 +159,7 @@ class SphAle final : public Domain, public ParticleCoupling {
       case Limiter::superbee: failed = pair_fluxes<Limiter::superbee>(dudt); break;
       case Limiter::unlimited: failed = pair_fluxes<Limiter::unlimited>(dudt); break;
     }
+    if (stopping()) return failure(0, "stopped at a stop request");
     if (failed < pairs_.size()) return failure(pairs_.i[failed], "vacuum in Riemann problem");
     finish_rhs(dudt);
     return std::nullopt;
@@ -230,6 +241,7 @@ class SphAle final : public Domain, public ParticleCoupling {
   }
 
   [[nodiscard]] Samples samples() const override { return sample_range(0, n_); }
+  [[nodiscard]] std::array<std::vector<Real>, 3> block_faces() const override { return {}; }  // points
 
   [[nodiscard]] Samples sample_range(std::size_t begin, std::size_t end) const override {
     if (begin > end || end > n_) throw std::out_of_range("sph-ale: sample_range beyond the particles");
@@ -327,8 +339,9 @@ class SphAle final : public Domain, public ParticleCoupling {
                         overlap_.cells.v, pown_),
          overlap_active_ ? "FV cells overlap the particles" : "not allocated: no overlap"},
     };
-    std::size_t scratch = scatter_.spill_bytes();
-    for (const auto& b : scatter_.scratch()) scratch += capacity_bytes(b.rl, b.ul, b.rr, b.ur, b.s, b.mf, b.pf, b.vl, b.vr);
+    std::size_t scratch = scatter_.spill_bytes() + grad_scatter_.spill_bytes() + moment_scatter_.spill_bytes();
+    for (const auto& b : scatter_.scratch()) scratch += capacity_bytes(b.rl, b.ul, b.rr, b.ur, b.s, b.mf, b.pf, b.vl, b.vr) +
+                                                        capacity_bytes(b.sl, b.sr, b.al, b.ar);
     out.push_back({"Riemann batch scratch (" + std::to_string(scatter_.scratch().size()) + " x " +
                        std::to_string(Scatter::block_pairs) + " pairs) and shared-particle terms",
                    scratch, "one block per thread"});
@@ -353,8 +366,54 @@ class SphAle final : public Domain, public ParticleCoupling {
   /// Riemann batch of one block of pairs (per-thread scratch, so the batch stays in cache).
   struct Block {
     std::vector<Real> rl, ul, rr, ur, s, mf, pf, vl, vr;
+    std::vector<Real> sl, sr, al, ar;  // slopes along dx before limiting: rho, v (D per pair)
   };
   using Scatter = layer::OrderedScatter<Rates, Block>;
+  struct NoScratch {};
+  using GradientScatter = layer::OrderedScatter<physics::GradientTerms<D>, NoScratch>;
+
+  /// A pair's term of one point's moment matrix (renormalisation()).
+  struct MomentTerms {
+    M a = M::Zero();
+    PELTON_ALWAYS_INLINE MomentTerms& operator+=(const MomentTerms& o) {
+      a += o.a;
+      return *this;
+    }
+  };
+  using MomentScatter = layer::OrderedScatter<MomentTerms, NoScratch>;
+  struct MomentSink {
+    Real* a;
+    PELTON_ALWAYS_INLINE void zero(std::size_t p) const {
+      for (int d = 0; d < D * D; ++d) a[p * D * D + d] = 0;
+    }
+    [[nodiscard]] PELTON_ALWAYS_INLINE MomentTerms load(std::size_t p) const {
+      return {M(Eigen::Map<const M>(a + p * D * D))};
+    }
+    PELTON_ALWAYS_INLINE void store(std::size_t p, const MomentTerms& t) const { Eigen::Map<M>(a + p * D * D) = t.a; }
+    PELTON_ALWAYS_INLINE void add(std::size_t p, const MomentTerms& t) const { Eigen::Map<M>(a + p * D * D) += t.a; }
+  };
+
+  /// The MUSCL gradient sums of the owned particles, as the ordered scatter adds into them.
+  struct GradientSink {
+    Real* gr;
+    Real* gv;
+    using T = physics::GradientTerms<D>;
+    PELTON_ALWAYS_INLINE void zero(std::size_t p) const {
+      for (int d = 0; d < D; ++d) gr[p * D + d] = 0;
+      for (int d = 0; d < D * D; ++d) gv[p * D * D + d] = 0;
+    }
+    [[nodiscard]] PELTON_ALWAYS_INLINE T load(std::size_t p) const {
+      return {V(Eigen::Map<const V>(gr + p * D)), M(Eigen::Map<const M>(gv + p * D * D))};
+    }
+    PELTON_ALWAYS_INLINE void store(std::size_t p, const T& t) const {
+      Eigen::Map<V>(gr + p * D) = t.gr;
+      Eigen::Map<M>(gv + p * D * D) = t.gv;
+    }
+    PELTON_ALWAYS_INLINE void add(std::size_t p, const T& t) const {
+      Eigen::Map<V>(gr + p * D) += t.gr;
+      Eigen::Map<M>(gv + p * D * D) += t.gv;
+    }
+  };
 
   /// The right-hand side of the owned particles, as the ordered scatter adds into it.
   struct RateSink {
@@ -414,6 +473,11 @@ class SphAle final : public Domain, public ParticleCoupling {
   [[nodiscard]] std::size_t ow() const { return n_ * D; }
   [[nodiscard]] std::size_t om() const { return n_ * D + n_; }
   [[nodiscard]] std::size_t op() const { return n_ * D + 2 * n_; }
+
+  /// A stop request (Context::stop_requested) or a pair loop it ended early.
+  [[nodiscard]] bool stopping() const {
+    return (stop_ && stop_()) || scatter_.stopped() || grad_scatter_.stopped() || moment_scatter_.stopped();
+  }
 
   [[nodiscard]] Failure failure(std::size_t i, std::string what) const {
     Failure f;
@@ -503,6 +567,11 @@ class SphAle final : public Domain, public ParticleCoupling {
   /// than skin R / 2 (VerletPairs); with an overlap the halo changes at every stage, so
   /// there is no reuse.
   void build_geometry() {
+    // At a stop request the step is rolled back: its geometry is not needed.
+    if (stopping()) {
+      geometry_dirty_ = true;
+      return;
+    }
     const bool cut = overlap_active_ && !overlap_.w_bar.empty();
     std::vector<Real>& px = pts_.x;
     std::vector<Real>& pvol = pts_.volume;
@@ -564,7 +633,7 @@ class SphAle final : public Domain, public ParticleCoupling {
       const Real inv = 1.0 / pairs_.r[k];
       for (int d = 0; d < D; ++d) pairs_.dx[k * D + d] *= inv;
     }
-    index_.build(pairs_.i, pairs_.j, n_, parallel_min);
+    index_.build(pairs_.i, pairs_.j, n_, parallel_min, /*transpose=*/false);  // every sum is a scatter
     if (set_.renormalise) renormalisation();
     mark_touched();
     geometry_dirty_ = false;
@@ -633,11 +702,21 @@ class SphAle final : public Domain, public ParticleCoupling {
     const std::size_t np = pts_.size();
     const std::vector<Real>& pvol = pts_.volume;
     lmat_.assign(np * D * D, 0.0);
+    // The moment sums A_i: each pair once through the ordered scatter (its n n^T term
+    // computed once, a term for each point), in the serial loop's order.
+    MomentSink sink{.a = lmat_.data()};
+    (void)moment_scatter_.run(
+        index_, pairs_.i, pairs_.j, sink, [](NoScratch&) {},
+        [](std::size_t, std::size_t, NoScratch&) { return std::numeric_limits<std::size_t>::max(); },
+        [vol = pvol.data(), g = g_.data(), r = pairs_.r.data(), nrm = pairs_.dx.data()](
+            std::size_t k, std::size_t i, std::size_t j, std::size_t, const NoScratch&,
+            const auto& to_j) PELTON_ALWAYS_INLINE {
+          const M mt = physics::moment_term<D>(g[k], r[k], Eigen::Map<const V>(nrm + k * D));
+          if (to_j.owned()) to_j(MomentTerms{physics::moment_term_of<D>(vol[i], mt)});
+          return MomentTerms{physics::moment_term_of<D>(vol[j], mt)};
+        });
     layer::for_each_owned(n_, parallel_min, [&](std::size_t i) {
-      M a = M::Zero();
-      index_.for_each_pair_of(i, [&](std::size_t k, std::size_t, std::size_t, std::size_t other) {
-        a += pvol[other] * physics::moment_term<D>(g_[k], pairs_.r[k], Eigen::Map<const V>(&pairs_.dx[k * D]));
-      });
+      const M a = Eigen::Map<const M>(&lmat_[i * D * D]);
       physics::mat<D>(&lmat_[i * D * D]) = physics::renormalisation_matrix<D>(a);
     });
     pts_.exchange(*comm_, lmat_, D * D);  // remote halo
@@ -676,33 +755,36 @@ class SphAle final : public Domain, public ParticleCoupling {
 
   /// docs/theory.md §5.1 (paper eq. 2 in difference form).
   /// MUSCL gradients of rho and v: sum_j vol_j (Phi_j - Phi_i) gradW_ij (times L_i when
-  /// renormalised), a gather over each particle's pairs in list order. Image gradients
-  /// are the mirror images of their parents' (§2.8), external points have none.
+  /// renormalised). Each pair once through the ordered scatter (its difference and
+  /// outer product computed once, a term for each point), which sums in the order of the
+  /// serial loop over the list: the gather's order, to the bit. Image gradients are the
+  /// mirror images of their parents' (§2.8), external points have none.
   void gradients() {
     const std::size_t np = pts_.size();
     const std::size_t n_solid = pts_.solid();
-    const std::vector<Real>& pvol = pts_.volume;
-    const std::vector<Real>& prho = pts_.rho;
-    const std::vector<Real>& pv = pts_.v;
     grho_.resize(np * D);
     gvel_.resize(np * D * D);
     std::fill(grho_.begin() + static_cast<std::ptrdiff_t>(n_solid * D), grho_.end(), 0.0);
     std::fill(gvel_.begin() + static_cast<std::ptrdiff_t>(n_solid * D * D), gvel_.end(), 0.0);
-    const bool renormalise = set_.renormalise;
-    layer::for_each_owned(n_, parallel_min, [&](std::size_t p) {
-      V gr = V::Zero();
-      M gv = M::Zero();
-      index_.for_each_pair_of(p, [&](std::size_t k, std::size_t i, std::size_t j, std::size_t other) {
-        physics::add_gradient_terms<D>(pvol[other], g_[k], Eigen::Map<const V>(&pairs_.dx[k * D]), prho[i], prho[j],
-                                       &pv[i * D], &pv[j * D], gr, gv);
-      });
-      if (renormalise) {
+    GradientSink sink{.gr = grho_.data(), .gv = gvel_.data()};
+    (void)grad_scatter_.run(
+        index_, pairs_.i, pairs_.j, sink, [](NoScratch&) {},
+        [](std::size_t, std::size_t, NoScratch&) { return std::numeric_limits<std::size_t>::max(); },
+        [vol = pts_.volume.data(), rho = pts_.rho.data(), vel = pts_.v.data(), g = g_.data(),
+         nrm = pairs_.dx.data()](std::size_t k, std::size_t i, std::size_t j, std::size_t, const NoScratch&,
+                                 const auto& to_j) PELTON_ALWAYS_INLINE {
+          const physics::GradientPair<D> gp =
+              physics::gradient_pair<D>(g[k], Eigen::Map<const V>(nrm + k * D), rho[i], rho[j], vel + i * D, vel + j * D);
+          if (to_j.owned()) to_j(physics::gradient_terms<D>(vol[i], gp));
+          return physics::gradient_terms<D>(vol[j], gp);
+        });
+    if (set_.renormalise) {
+      layer::for_each_owned(n_, parallel_min, [&](std::size_t p) {
+        const V gr = Eigen::Map<const V>(&grho_[p * D]);
+        const M gv = Eigen::Map<const M>(&gvel_[p * D * D]);
         physics::renormalise_gradients<D>(&lmat_[p * D * D], gr, gv, &grho_[p * D], &gvel_[p * D * D]);
-      } else {
-        physics::vec<D>(&grho_[p * D]) = gr;
-        physics::mat<D>(&gvel_[p * D * D]) = gv;
-      }
-    });
+      });
+    }
     pts_.exchange(*comm_, grho_, D);  // remote halo
     pts_.exchange(*comm_, gvel_, D * D);
     for (std::size_t g = 0; g < images_.size(); ++g) {
@@ -733,7 +815,13 @@ class SphAle final : public Domain, public ParticleCoupling {
         index_, pairs_.i, pairs_.j, sink,
         [](Block& blk) {
           for (auto* v : {&blk.rl, &blk.ul, &blk.rr, &blk.ur, &blk.s, &blk.mf, &blk.pf}) v->resize(Scatter::block_pairs);
-          if constexpr (D > 1) {
+          if constexpr (L != Limiter::none && D == 2) {
+            blk.sl.resize(Scatter::block_pairs);
+            blk.sr.resize(Scatter::block_pairs);
+            blk.al.resize(Scatter::block_pairs * D);
+            blk.ar.resize(Scatter::block_pairs * D);
+          }
+          if (D > 1 || L != Limiter::none) {
             blk.vl.resize(Scatter::block_pairs * D);
             blk.vr.resize(Scatter::block_pairs * D);
           }
@@ -760,11 +848,82 @@ class SphAle final : public Domain, public ParticleCoupling {
 
   /// docs/theory.md §2.5 and §5.1.
   /// Left (i) and right (j) states reconstructed to the pair midpoint, normal velocities,
-  /// and the interface velocity s = v0_ij . n, for pairs [k0, k1).
+  /// and the interface velocity s = v0_ij . n, for pairs [k0, k1). With a limiter in two
+  /// passes: the gathers (the points' states and their slopes along dx) pair by pair,
+  /// then the limiting and the normal velocities over the block's arrays
+  /// (limit_block(), a loop the compiler vectorises); the same operations on the same
+  /// values as one pass.
   template <Limiter L>
   void fill_batch(std::size_t k0, std::size_t k1, Block& blk) const {
+    // Two passes in 2D only: in 3D the limiter pass over interleaved triples does not
+    // vectorise well (more instructions than one pass), in 1D the extra pass over the
+    // block costs more time than the vector limiter saves (measured).
+    if constexpr (D != 2 && L != Limiter::none) {
+      fill_batch_one_pass<L>(k0, k1, blk);
+    } else {
+      fill_batch_two_pass<L>(k0, k1, blk);
+    }
+  }
+
+  /// fill_batch() in two passes (also the first-order case, which has no second pass).
+  template <Limiter L>
+  void fill_batch_two_pass(std::size_t k0, std::size_t k1, Block& blk) const {
     // Local restrict pointers: the block's stores cannot alias the particle data, so the
     // loads need not be repeated after each store.
+    const std::uint32_t* __restrict pi = pairs_.i.data();
+    const std::uint32_t* __restrict pj = pairs_.j.data();
+    const Real* __restrict nrm = pairs_.dx.data();
+    const Real* __restrict dist = pairs_.r.data();
+    const Real* __restrict rho = pts_.rho.data();
+    const Real* __restrict vel = pts_.v.data();
+    const Real* __restrict vel0 = pts_.v0.data();
+    const Real* __restrict grho = grho_.data();
+    const Real* __restrict gvel = gvel_.data();
+    Real* __restrict rl = blk.rl.data();
+    Real* __restrict rr = blk.rr.data();
+    Real* __restrict ul = blk.ul.data();
+    Real* __restrict ur = blk.ur.data();
+    Real* __restrict sv = blk.s.data();
+    Real* __restrict vl = blk.vl.data();
+    Real* __restrict vr = blk.vr.data();
+    Real* __restrict sl = blk.sl.data();
+    Real* __restrict sr = blk.sr.data();
+    Real* __restrict al = blk.al.data();
+    Real* __restrict ar = blk.ar.data();
+    for (std::size_t k = k0; k < k1; ++k) {
+      const std::size_t i = pi[k], j = pj[k], o = k - k0;
+      const Eigen::Map<const V> n(nrm + k * D);
+      const Eigen::Map<const V> vi(vel + i * D), vj(vel + j * D);
+      rl[o] = rho[i];
+      rr[o] = rho[j];
+      if constexpr (L != Limiter::none) {
+        // Slopes along dx = x_j - x_i: grad rho . dx and (grad v_a) . dx.
+        const V dxv = dist[k] * n;
+        sl[o] = Eigen::Map<const V>(grho + i * D).dot(dxv);
+        sr[o] = Eigen::Map<const V>(grho + j * D).dot(dxv);
+        const Eigen::Map<const M> gi(gvel + i * D * D), gj(gvel + j * D * D);
+        const V ai = gi * dxv, aj = gj * dxv;
+        Eigen::Map<V>(al + o * D) = ai;
+        Eigen::Map<V>(ar + o * D) = aj;
+        Eigen::Map<V>(vl + o * D) = vi;
+        Eigen::Map<V>(vr + o * D) = vj;
+      } else {
+        ul[o] = vi.dot(n);
+        ur[o] = vj.dot(n);
+        if constexpr (D > 1) {
+          Eigen::Map<V>(vl + o * D) = vi;
+          Eigen::Map<V>(vr + o * D) = vj;
+        }
+      }
+      sv[o] = physics::interface_speed(Eigen::Map<const V>(vel0 + i * D), Eigen::Map<const V>(vel0 + j * D), n);
+    }
+    if constexpr (L != Limiter::none) limit_block<L>(k1 - k0, nrm + k0 * D, rl, rr, sl, sr, vl, vr, al, ar, ul, ur);
+  }
+
+  /// fill_batch() in one pass: per pair its gathers, slopes, limiting and normal
+  /// velocities.
+  template <Limiter L>
+  void fill_batch_one_pass(std::size_t k0, std::size_t k1, Block& blk) const {
     const std::uint32_t* __restrict pi = pairs_.i.data();
     const std::uint32_t* __restrict pj = pairs_.j.data();
     const Real* __restrict nrm = pairs_.dx.data();
@@ -810,6 +969,41 @@ class SphAle final : public Domain, public ParticleCoupling {
         Eigen::Map<V>(vl + o * D) = v_l;
         Eigen::Map<V>(vr + o * D) = v_r;
       }
+    }
+  }
+
+  /// The second pass of fill_batch(): docs/theory.md §5.1, the MUSCL states of rho and of
+  /// each velocity component (in place over the gathered values), and the normal
+  /// velocities u = v . n (the dot product's order: ((v_0 n_0 + v_1 n_1) + v_2 n_2)).
+  template <Limiter L>
+  PELTON_SIMD_CLONES static void limit_block(std::size_t n, const Real* __restrict nrm, Real* __restrict rl,
+                                             Real* __restrict rr, const Real* __restrict sl,
+                                             const Real* __restrict sr, Real* __restrict vl, Real* __restrict vr,
+                                             const Real* __restrict al, const Real* __restrict ar,
+                                             Real* __restrict ul, Real* __restrict ur) {
+    for (std::size_t o = 0; o < n; ++o) {
+      const Real drho = rr[o] - rl[o];
+      rl[o] = physics::muscl_left<L>(rl[o], sl[o], drho);
+      rr[o] = physics::muscl_right<L>(rr[o], sr[o], drho);
+      Real dl = 0, dr = 0;
+      for (int a = 0; a < D; ++a) {
+        const Real vla = vl[o * D + a], vra = vr[o * D + a];
+        const Real dva = vra - vla;
+        const Real l = physics::muscl_left<L>(vla, al[o * D + a], dva);
+        const Real r = physics::muscl_right<L>(vra, ar[o * D + a], dva);
+        vl[o * D + a] = l;
+        vr[o * D + a] = r;
+        const Real na = nrm[o * D + a];
+        if (a == 0) {
+          dl = l * na;
+          dr = r * na;
+        } else {
+          dl += l * na;
+          dr += r * na;
+        }
+      }
+      ul[o] = dl;
+      ur[o] = dr;
     }
   }
 
@@ -863,6 +1057,7 @@ class SphAle final : public Domain, public ParticleCoupling {
   std::shared_ptr<const Kernel> kernel_;
   std::shared_ptr<const RiemannSolver> riemann_;
   std::shared_ptr<const Communicator> comm_;
+  std::function<bool()> stop_;  // Context::stop_requested
 
   std::size_t n_ = 0;
   Real h_ = 0, radius_ = 0;
@@ -878,6 +1073,8 @@ class SphAle final : public Domain, public ParticleCoupling {
   std::vector<Real> g_;       // -dW/dr per pair
   layer::PairIndex index_;
   Scatter scatter_;
+  GradientScatter grad_scatter_;
+  MomentScatter moment_scatter_;
 
   // Per-point derived fields of the physics.
   std::vector<Real> grho_, gvel_, lmat_;

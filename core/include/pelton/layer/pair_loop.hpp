@@ -11,7 +11,7 @@
 //                  list order; one slice of owned points per thread; the points that get
 //                  terms from another slice's pairs ("shared")
 //   gather         for_each_owned + PairIndex::for_each_pair_of: a point sums over its
-//                  pairs itself (gradients, renormalisation matrices)
+//                  pairs itself (needs the index's transpose; SPH-ALE scatters instead)
 //   OrderedScatter each pair computed once, its terms added to both points: a slice's
 //                  pairs add into the slice's own points, terms for shared points go
 //                  through per-slice spill lists added after the loop in slice order
@@ -23,8 +23,10 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <limits>
 #include <span>
+#include <utility>
 #include <vector>
 
 #include "pelton/types.hpp"
@@ -47,19 +49,41 @@ class PairIndex {
  public:
   /// Index of the pair list (pi, pj) over n_owned owned points; threads (one slice each)
   /// when the list is longer than parallel_min. The index refers to pi and pj until the
-  /// next build: they must not change in between.
+  /// next build: they must not change in between. `transpose`: also each point's pairs
+  /// as j, for for_each_pair_of() (an OrderedScatter needs only the runs, the slices and
+  /// the shared marks).
   void build(std::span<const std::uint32_t> pi, std::span<const std::uint32_t> pj, std::size_t n_owned,
-             std::size_t parallel_min) {
+             std::size_t parallel_min, bool transpose = true) {
     pi_ = pi;
     pj_ = pj;
     n_ = n_owned;
+    transposed_ = transpose;
     const std::size_t npair = pi.size();
     const bool par = npair > parallel_min;
     ifirst_.resize(n_ + 1);
-    jfirst_.assign(n_ + 1, 0);
+    if (transpose) {
+      jfirst_.assign(n_ + 1, 0);
+    } else {
+      jfirst_.clear();
+      jpairs_.clear();
+    }
     // ifirst_: where each point's run of the sorted list starts (points without pairs get
     // the start of the next run). Each k fills a disjoint range.
     std::size_t reach = 0;
+    if (!transpose && (!par || omp_get_max_threads() == 1)) {
+      // One slice, no transpose: the run starts alone (reach is for slices and the
+      // transpose). ifirst_[p] = the first pair with i >= p, as below.
+      std::size_t k = 0;
+      for (std::size_t p = 0; p <= n_; ++p) {
+        while (k < npair && pi[k] < p) ++k;
+        ifirst_[p] = static_cast<std::uint32_t>(k);
+      }
+      slice_first_.assign({0, n_});
+      shared_.assign(n_, 0);
+      slice_total_.assign(1, 0);
+      jfill_.resize(1);
+      return;
+    }
 #pragma omp parallel for schedule(static) reduction(max : reach) if (par)
     for (std::size_t k = 0; k <= npair; ++k) {
       const std::size_t lo = k == 0 ? 0 : pi[k - 1] + 1;
@@ -74,6 +98,22 @@ class PairIndex {
     shared_.resize(n_);
     slice_total_.assign(nt, 0);
     jfill_.resize(nt);
+    if (!transpose) {
+      // The shared marks alone: one slice has none; more slices scan, per slice, the
+      // earlier slices' pairs that can reach it (i >= p0 minus the largest j - i).
+      std::fill(shared_.begin(), shared_.end(), 0);
+      if (nt == 1) return;
+#pragma omp parallel for schedule(static, 1) num_threads(threads)
+      for (std::size_t t = 0; t < nt; ++t) {
+        const std::size_t p0 = slice_first_[t], p1 = slice_first_[t + 1];
+        const std::size_t kb = ifirst_[p0 > reach ? p0 - reach : 0], own = ifirst_[p0];
+        for (std::size_t k = kb; k < own; ++k) {
+          const std::size_t j = pj[k];
+          if (j >= p0 && j < p1) shared_[j] = 1;
+        }
+      }
+      return;
+    }
     // Transpose built by the owners: slice t, points [p0, p1), scans in list order the
     // pairs that can have a j there, [kb, ke) (i >= p0 minus the largest j - i): it counts
     // and then files them itself, so no atomics and no sort, and list order by
@@ -124,10 +164,13 @@ class PairIndex {
   }
 
   [[nodiscard]] std::size_t owned() const { return n_; }
+  /// Whether the last build made the transpose (for_each_pair_of()).
+  [[nodiscard]] bool transposed() const { return transposed_; }
   /// Owned point p's run as i: pairs [run_begin(p), run_begin(p + 1)).
   [[nodiscard]] std::size_t run_begin(std::size_t p) const { return ifirst_[p]; }
   /// f(k, i, j, other) for every pair k = (i, j) of owned point p, in the order of a serial
   /// loop over the list: the pairs where p is j (other = i), then p's own run (other = j).
+  /// Needs the transpose (build(..., transpose = true)).
   template <class F>
   void for_each_pair_of(std::size_t p, F&& f) const {
     for (std::size_t q = jfirst_[p]; q < jfirst_[p + 1]; ++q) {
@@ -160,6 +203,7 @@ class PairIndex {
  private:
   std::span<const std::uint32_t> pi_, pj_;
   std::size_t n_ = 0;
+  bool transposed_ = true;
   std::vector<std::uint32_t> ifirst_, jfirst_;  // run starts; transpose offsets
   std::vector<std::uint32_t> jpairs_;           // transpose: pair indices by j, in list order
   std::vector<std::uint32_t> slice_total_;      // j entries per slice
@@ -192,9 +236,22 @@ class OrderedScatter {
     Terms t;
   };
 
+  /// Asked every stop_every_blocks blocks of pairs (Context::stop_requested): true ends
+  /// run() early with partial sums, and stopped() says so. Empty: never asked.
+  void set_stop(std::function<bool()> stop) { stop_ = std::move(stop); }
+  /// Whether the last run() ended early at a stop request (its sums are then unfinished).
+  [[nodiscard]] bool stopped() const {
+    int v = 0;
+#pragma omp atomic read
+    v = stopped_;
+    return v != 0;
+  }
+  static constexpr std::size_t stop_every_blocks = 64;  // 65536 pairs: a few milliseconds
+
   template <class Sink, class Prepare, class Block, class Pair>
   std::size_t run(const PairIndex& index, std::span<const std::uint32_t> pi, std::span<const std::uint32_t> pj,
                   Sink& sink, Prepare&& prepare, Block&& block, Pair&& pair) {
+    stopped_ = 0;  // before the parallel region
     const std::size_t np = pi.size();
     const std::size_t n = index.owned();
     const std::size_t nslice = index.slices();
@@ -218,14 +275,24 @@ class OrderedScatter {
         const std::size_t p0 = index.slice_begin(t), p1 = index.slice_begin(t + 1);
         for (std::size_t p = p0; p < p1; ++p) sink.zero(p);
         const std::size_t kend = index.run_begin(p1);
+        std::size_t blocks = 0;
         for (std::size_t k0 = index.run_begin(p0); k0 < kend; k0 += block_pairs) {
+          if (stop_ && ++blocks % stop_every_blocks == 0 && (stopped() || stop_())) {
+#pragma omp atomic write
+            stopped_ = 1;
+            break;
+          }
           const std::size_t k1 = std::min(kend, k0 + block_pairs);
           const std::size_t bad = block(k0, k1, scratch);
           if (bad < k1 - k0) {
 #pragma omp critical(pelton_layer_scatter_failure)
             failed = std::min(failed, k0 + bad);
           }
-          scatter(index, pi, pj, n, k0, k1, scratch, spill, my_sink, my_pair);
+          if (nslice == 1) {
+            scatter_alone(pi, pj, n, k0, k1, scratch, my_sink, my_pair);
+          } else {
+            scatter(index, pi, pj, n, k0, k1, scratch, spill, my_sink, my_pair);
+          }
         }
       }
     }
@@ -271,6 +338,42 @@ class OrderedScatter {
     bool owned_;
   };
 
+  /// Where the terms of a pair's j go when there is one slice (no shared points, no
+  /// spills): added to the sink.
+  template <class Sink>
+  class ToJAlone {
+   public:
+    PELTON_ALWAYS_INLINE ToJAlone(Sink& sink, std::size_t j, bool owned) : sink_(sink), j_(j), owned_(owned) {}
+    [[nodiscard]] PELTON_ALWAYS_INLINE bool owned() const { return owned_; }
+    PELTON_ALWAYS_INLINE void operator()(const Terms& t) const { sink_.add(j_, t); }
+
+   private:
+    Sink& sink_;
+    std::size_t j_;
+    bool owned_;
+  };
+
+  /// scatter() for one slice: nothing is shared, so no spill (and no call in the loop,
+  /// which lets the compiler keep the run's sums in registers). The same additions in
+  /// the same order.
+  template <class Sink, class Pair>
+  [[gnu::noinline]] static void scatter_alone(std::span<const std::uint32_t> pi, std::span<const std::uint32_t> pj,
+                                              std::size_t n, std::size_t k0, std::size_t k1, const Scratch& scratch,
+                                              Sink& sink, Pair& pair) {
+    const std::uint32_t* __restrict ii = pi.data();
+    const std::uint32_t* __restrict jj = pj.data();
+    std::size_t k = k0;
+    while (k < k1) {
+      const std::size_t i = ii[k];
+      Terms acc = sink.load(i);
+      do {
+        const std::size_t j = jj[k];
+        acc += pair(k, i, j, k - k0, scratch, ToJAlone<Sink>(sink, j, j < n));
+      } while (++k < k1 && ii[k] == i);
+      sink.store(i, acc);
+    }
+  }
+
   /// One block's pairs (its own function, as small as the pair function allows: inlined
   /// into the parallel region, GCC stops inlining the pair function in 2D and 3D).
   template <class Sink, class Pair>
@@ -304,6 +407,8 @@ class OrderedScatter {
     if (cur != none && !cur_shared) sink.store(cur, acc);
   }
 
+  std::function<bool()> stop_;
+  int stopped_ = 0;  // written and read with omp atomic inside run()'s parallel region
   std::vector<Scratch> scratch_;             // one per thread
   std::vector<std::vector<Spill>> spills_;   // one per slice
 };

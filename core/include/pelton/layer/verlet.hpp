@@ -85,16 +85,19 @@ class VerletPairs {
   }
 
   /// The candidates closer than R at positions x (minimum image), in candidate order, with
-  /// displacement and distance. Each thread filters a contiguous slice of the candidates:
-  /// it counts its pairs, then writes them after those of the slices before it.
+  /// displacement and distance. One thread: filter_serial(). Several: each thread filters
+  /// a contiguous slice of the candidates: it counts its pairs, then writes them after
+  /// those of the slices before it. The same list either way.
   void filter(const Real* x, PairList<D>& pairs, std::size_t parallel_min) {
     const std::size_t nc = candidates_.size();
     const Real r2max = radius_ * radius_;
-    const auto& periodic = search_.periodic();
+    const std::array<bool, D> periodic = search_.periodic();  // local copies: registers
     std::array<Real, D> period{};
     for (int d = 0; d < D; ++d) period[d] = search_.period(d);
-    const auto separation = [&](std::size_t k, std::array<Real, D>& e) {
-      const std::size_t a = candidates_.i[k], b = candidates_.j[k];
+    const std::uint32_t* __restrict ci = candidates_.i.data();
+    const std::uint32_t* __restrict cj = candidates_.j.data();
+    const auto separation = [x, ci, cj, periodic, period](std::size_t k, std::array<Real, D>& e) {
+      const std::size_t a = ci[k], b = cj[k];
       Real r2 = 0;
       for (int d = 0; d < D; ++d) {
         e[d] = x[b * D + d] - x[a * D + d];
@@ -104,6 +107,10 @@ class VerletPairs {
       return r2;
     };
     const auto within = [r2max](Real r2) { return r2 < r2max && r2 > 0; };  // false for NaN
+    if (nc <= parallel_min || omp_get_max_threads() == 1) {
+      filter_serial(pairs, separation, within);
+      return;
+    }
     slice_start_.assign(static_cast<std::size_t>(omp_get_max_threads()) + 1, 0);
     bool too_many = false;
 #pragma omp parallel if (nc > parallel_min)
@@ -128,14 +135,18 @@ class VerletPairs {
         pairs.dx.resize(np * D);
         pairs.r.resize(np);
       }
+      std::uint32_t* __restrict oi = pairs.i.data();
+      std::uint32_t* __restrict oj = pairs.j.data();
+      Real* __restrict odx = pairs.dx.data();
+      Real* __restrict orr = pairs.r.data();
       std::size_t out = slice_start_[t];
       for (std::size_t k = k0; k < k1 && !too_many; ++k) {
         const Real r2 = separation(k, e);
         if (!within(r2)) continue;
-        pairs.i[out] = candidates_.i[k];
-        pairs.j[out] = candidates_.j[k];
-        for (int d = 0; d < D; ++d) pairs.dx[out * D + d] = e[d];
-        pairs.r[out] = std::sqrt(r2);
+        oi[out] = ci[k];
+        oj[out] = cj[k];
+        for (int d = 0; d < D; ++d) odx[out * D + d] = e[d];
+        orr[out] = std::sqrt(r2);
         ++out;
       }
     }
@@ -155,6 +166,54 @@ class VerletPairs {
   bool valid_ = false;
   std::size_t searches_ = 0;
   std::vector<std::size_t> slice_start_;  // filter(): output offset per thread
+
+  /// filter() on one thread, in one pass: the pairs are written into the list's present
+  /// capacity as they are found; should they not fit, the rest of the candidates is
+  /// counted and the list grows to the exact size (as the two-pass filter would).
+  template <class Separation, class Within>
+  void filter_serial(PairList<D>& pairs, const Separation& separation, const Within& within) const {
+    const std::size_t nc = candidates_.size();
+    const auto resize = [&pairs](std::size_t np) {
+      pairs.i.resize(np);
+      pairs.j.resize(np);
+      pairs.dx.resize(np * D);
+      pairs.r.resize(np);
+    };
+    std::size_t cap = std::min({pairs.i.capacity(), pairs.j.capacity(), pairs.dx.capacity() / D, pairs.r.capacity()});
+    resize(cap);  // no allocation
+    const std::uint32_t* ci = candidates_.i.data();
+    const std::uint32_t* cj = candidates_.j.data();
+    std::uint32_t* oi = pairs.i.data();
+    std::uint32_t* oj = pairs.j.data();
+    Real* odx = pairs.dx.data();
+    Real* orr = pairs.r.data();
+    std::array<Real, D> e;
+    std::size_t out = 0;
+    for (std::size_t k = 0; k < nc; ++k) {
+      const Real r2 = separation(k, e);
+      if (!within(r2)) continue;
+      if (out == cap) {
+        std::array<Real, D> e2;
+        std::size_t more = 1;
+        for (std::size_t q = k + 1; q < nc; ++q) more += within(separation(q, e2)) ? 1 : 0;
+        // The pair index (PairIndex) numbers pairs in 32 bits.
+        if (out + more > std::numeric_limits<std::uint32_t>::max())
+          throw std::length_error("pair list: more than 2^32 pairs");
+        cap = out + more;
+        resize(cap);
+        oi = pairs.i.data();
+        oj = pairs.j.data();
+        odx = pairs.dx.data();
+        orr = pairs.r.data();
+      }
+      oi[out] = ci[k];
+      oj[out] = cj[k];
+      for (int d = 0; d < D; ++d) odx[out * D + d] = e[d];
+      orr[out] = std::sqrt(r2);
+      ++out;
+    }
+    resize(out);
+  }
 };
 
 }  // namespace pelton::layer
