@@ -149,9 +149,11 @@ TEST(InterruptLongStep, SignalAbandonsTheStepInProgressAndTheRestartLosesNothing
   const auto cut = dir / "interrupted";
   const pid_t run = spawn(long_step_args(cut));
   ASSERT_GT(run, 0);
-  // profile_0001 is renamed into place at the end of step 3: the signal follows within a few
-  // ms, in the first stage of step 4 (a stage takes 0.1 s or more), and abandons it.
+  // profile_0001 is renamed into place at the end of step 3. 30 ms later the run is in the
+  // first stage of step 4 (past the step boundary, where a signal ends the run without
+  // abandoning anything; a stage takes 0.1 s or more), and the signal abandons the step.
   ASSERT_TRUE(wait_for(cut / "profile_0001.csv", std::chrono::seconds(300))) << "the run never got going";
+  std::this_thread::sleep_for(std::chrono::milliseconds(30));
   const auto t0 = std::chrono::steady_clock::now();
   ASSERT_EQ(::kill(run, SIGTERM), 0);
   ASSERT_EQ(wait_exit(run), 143);
