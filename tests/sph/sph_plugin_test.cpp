@@ -254,7 +254,8 @@ TEST_F(SphPlugin, StopRequestEndsTheRightHandSideEarlyAndLeavesNothingBehind) {
     const pelton::Scene scene = pelton::Scene::parse(text, "test.toml", ov, reg_);
     pelton::Context ctx = scene.context();
     bool request = false;
-    ctx.stop_requested = [&] { return request; };
+    std::size_t ctx_stop_after = 0, asks = 0;  // a request is seen from ask ctx_stop_after + 1 on
+    ctx.stop_requested = [&] { return request && ++asks > ctx_stop_after; };
     ctx.create = [&](pelton::Category c, const pelton::Params& p) { return reg_.create(c, p, ctx); };
     auto d = reg_.create<pelton::Domain>(scene.domain("sph"), ctx);
     const std::size_t n = d->state().size();
@@ -268,5 +269,20 @@ TEST_F(SphPlugin, StopRequestEndsTheRightHandSideEarlyAndLeavesNothingBehind) {
     request = false;
     ASSERT_FALSE(d->rhs(0.0, k));
     for (std::size_t i = 0; i < n; ++i) ASSERT_EQ(k[i], ref[i]) << i << (two_d ? " (2D)" : " (1D)");
+    if (!two_d) continue;
+    // A request that comes while a pair loop runs (it answers no at the rhs' entry, yes at
+    // the loop's first poll): the loop ends early; the rollback's state change, asked no
+    // more, rebuilds the geometry, and the next rhs is the one of a run never stopped.
+    asks = 0;
+    ctx_stop_after = 1;
+    request = true;
+    const auto g = d->rhs(0.0, k);
+    ASSERT_TRUE(g.has_value());
+    EXPECT_EQ(g->what, "stopped at a stop request");
+    request = false;
+    d->state_changed(0.0);
+    ASSERT_FALSE(d->rhs(0.0, k)) << "a loop stopped earlier must not stop later ones";
+    for (std::size_t i = 0; i < n; ++i) ASSERT_EQ(k[i], ref[i]) << i << " (2D, stopped inside a pair loop)";
+    ctx_stop_after = 0;
   }
 }

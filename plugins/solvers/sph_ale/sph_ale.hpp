@@ -144,13 +144,13 @@ class SphAle final : public Domain, public ParticleCoupling {
   [[nodiscard]] std::optional<Failure> rhs(Real t, std::span<Real> dudt) override {
     if (dudt.size() != state_.size()) throw std::invalid_argument("sph-ale: rhs size mismatch");
     if (geometry_dirty_ || geometry_overlap_ != overlap_active_) build_geometry();
-    if (stopping()) return failure(0, "stopped at a stop request");
+    if (geometry_dirty_ || stop_requested()) return failure(0, "stopped at a stop request");
     pts_.exchange(*comm_, pts_.rho, 1);  // remote halo (none in a serial run)
     pts_.exchange(*comm_, pts_.v, D);
     pts_.exchange(*comm_, pts_.v0, D);
     ghost_states(t);
     if (set_.limiter != Limiter::none) gradients();
-    if (stopping()) return failure(0, "stopped at a stop request");
+    if (grad_scatter_.stopped() || stop_requested()) return failure(0, "stopped at a stop request");
     std::size_t failed = 0;
     switch (set_.limiter) {
       case Limiter::none: failed = pair_fluxes<Limiter::none>(dudt); break;
@@ -159,7 +159,7 @@ class SphAle final : public Domain, public ParticleCoupling {
       case Limiter::superbee: failed = pair_fluxes<Limiter::superbee>(dudt); break;
       case Limiter::unlimited: failed = pair_fluxes<Limiter::unlimited>(dudt); break;
     }
-    if (stopping()) return failure(0, "stopped at a stop request");
+    if (scatter_.stopped()) return failure(0, "stopped at a stop request");
     if (failed < pairs_.size()) return failure(pairs_.i[failed], "vacuum in Riemann problem");
     finish_rhs(dudt);
     return std::nullopt;
@@ -474,10 +474,10 @@ class SphAle final : public Domain, public ParticleCoupling {
   [[nodiscard]] std::size_t om() const { return n_ * D + n_; }
   [[nodiscard]] std::size_t op() const { return n_ * D + 2 * n_; }
 
-  /// A stop request (Context::stop_requested) or a pair loop it ended early.
-  [[nodiscard]] bool stopping() const {
-    return (stop_ && stop_()) || scatter_.stopped() || grad_scatter_.stopped() || moment_scatter_.stopped();
-  }
+  /// A stop request (Context::stop_requested): the step will be rolled back. A pair loop
+  /// it ended early says so through its own stopped(), asked right after that loop (the
+  /// flag stays set until the loop runs again, so asking it later would see an old stop).
+  [[nodiscard]] bool stop_requested() const { return stop_ && stop_(); }
 
   [[nodiscard]] Failure failure(std::size_t i, std::string what) const {
     Failure f;
@@ -568,7 +568,7 @@ class SphAle final : public Domain, public ParticleCoupling {
   /// there is no reuse.
   void build_geometry() {
     // At a stop request the step is rolled back: its geometry is not needed.
-    if (stopping()) {
+    if (stop_requested()) {
       geometry_dirty_ = true;
       return;
     }
@@ -635,6 +635,10 @@ class SphAle final : public Domain, public ParticleCoupling {
     }
     index_.build(pairs_.i, pairs_.j, n_, parallel_min, /*transpose=*/false);  // every sum is a scatter
     if (set_.renormalise) renormalisation();
+    if (set_.renormalise && moment_scatter_.stopped()) {
+      geometry_dirty_ = true;  // partial matrices: the rhs fails, the step is rolled back
+      return;
+    }
     mark_touched();
     geometry_dirty_ = false;
     geometry_overlap_ = overlap_active_;
