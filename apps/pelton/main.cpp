@@ -230,35 +230,6 @@ int cmd_run(const std::string& scene_file, const std::vector<std::string>& sets,
   return r.exit_code == 0 ? kOk : kNumerical;
 }
 
-/// Fields of a line of a samples CSV (final.csv): comma-separated, "..." quoting as
-/// Pelton writes it (a doubled quote inside quotes is one quote).
-std::vector<std::string> csv_fields(std::string_view line) {
-  std::vector<std::string> out(1);
-  bool quoted = false;
-  for (std::size_t i = 0; i < line.size(); ++i) {
-    const char c = line[i];
-    if (quoted) {
-      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"') out.back() += '"', ++i;
-      else if (c == '"') quoted = false;
-      else out.back() += c;
-    } else if (c == '"') {
-      quoted = true;
-    } else if (c == ',') {
-      out.emplace_back();
-    } else if (c != '\r') {
-      out.back() += c;
-    }
-  }
-  return out;
-}
-
-std::string csv_quoted(const std::string& s) {
-  if (s.find_first_of(",\"\r\n") == std::string::npos) return s;
-  std::string out = "\"";
-  for (char c : s) out += c == '"' ? std::string("\"\"") : std::string(1, c);
-  return out + "\"";
-}
-
 /// The points of `pelton reference --at FILE`: the positions of a samples CSV (final.csv,
 /// profile_NNNN.csv, failed_state.csv) with its domain and weight columns, if any.
 struct ReferencePoints {
@@ -276,7 +247,7 @@ ReferencePoints read_reference_points(const std::string& file, int dim) {
   std::istringstream in(text);
   std::string line;
   if (!std::getline(in, line)) fail("empty file; expected a samples CSV with a header x[,y[,z]],...");
-  const auto header = csv_fields(line);
+  const auto header = csv_split(line);
   const auto column = [&](const char* name) -> std::ptrdiff_t {
     const auto it = std::find(header.begin(), header.end(), name);
     return it == header.end() ? -1 : it - header.begin();
@@ -297,7 +268,7 @@ ReferencePoints read_reference_points(const std::string& file, int dim) {
   while (std::getline(in, line)) {
     ++lineno;
     if (line.empty() || line == "\r") continue;
-    const auto f = csv_fields(line);
+    const auto f = csv_split(line);
     if (f.size() != header.size())
       fail(fmt::format("line {}: {} fields, the header has {}", lineno, f.size(), header.size()));
     std::array<Real, 3> x{0, 0, 0};
@@ -394,7 +365,7 @@ int cmd_reference(const std::string& scene_file, const std::vector<std::string>&
     csv += fmt::format("{:.17g}", rho);
     for (std::size_t d = 0; d < udim; ++d) csv += fmt::format(",{:.17g}", v[d]);
     csv += fmt::format(",{:.17g}", ctx.eos.pressure(rho));
-    if (at_points.has_domain) csv += "," + csv_quoted(at_points.domain[k]);
+    if (at_points.has_domain) csv += "," + csv_quote(at_points.domain[k]);
     if (at_points.has_weight) csv += "," + at_points.weight[k];
     csv += "\n";
   }

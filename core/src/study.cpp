@@ -571,16 +571,6 @@ Row make_row(StudyRun run) {
   return row;
 }
 
-std::string csv_field(std::string_view s) {
-  if (s.find_first_of(",\"\r\n") == std::string_view::npos) return std::string(s);
-  std::string out = "\"";
-  for (char c : s) {
-    if (c == '"') out += '"';
-    out += c;
-  }
-  return out + "\"";
-}
-
 std::string num(double v, const char* spec = "{:.9g}") {
   if (std::isnan(v)) return {};
   return fmt::format(fmt::runtime(spec), v);
@@ -656,7 +646,7 @@ std::string study_csv(const std::vector<Row>& rows) {
         norm(r.velocity, &ErrorNorms::Linf),
     };
     std::vector<std::string> quoted;
-    for (const auto& f : fields) quoted.push_back(csv_field(f));
+    for (const auto& f : fields) quoted.push_back(csv_quote(f));
     out += detail::join(quoted, ",") + "\n";
   }
   return out;

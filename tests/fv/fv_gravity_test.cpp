@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "fv_support.hpp"
+#include "solver_test_support.hpp"
 #include "pelton/params.hpp"
 #include "pelton/registry.hpp"
 #include "pelton/scene.hpp"
@@ -298,15 +299,9 @@ std::string tank(const std::string& gravity, const std::string& initial) {
 }
 
 std::vector<std::string> scene_errors(const std::string& text) {
-  try {
-    (void)pelton::Scene::parse(text, "scene.toml", {}, registry());
-  } catch (const pelton::SceneError& e) {
-    std::vector<std::string> out;
-    for (const auto& d : e.diagnostics()) out.push_back(d.str());
-    return out;
-  }
-  ADD_FAILURE() << "scene was accepted:\n" << text;
-  return {};
+  auto errors = pelton::test::diagnostics(text, registry(), "scene.toml");
+  if (errors.empty()) ADD_FAILURE() << "scene was accepted:\n" << text;
+  return errors;
 }
 
 bool has(const std::vector<std::string>& errs, const std::string& needle) {

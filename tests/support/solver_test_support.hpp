@@ -28,10 +28,11 @@ inline std::string read_scene(const std::string& name) {
   return ss.str();
 }
 
-/// Scene diagnostics of `text`, one string per problem (none when the scene is valid).
-inline std::vector<std::string> diagnostics(const std::string& text, Registry& reg) {
+/// Scene diagnostics of `text` (read as file `name`), one string per problem (none when the
+/// scene is valid).
+inline std::vector<std::string> diagnostics(const std::string& text, Registry& reg, const std::string& name = "test.toml") {
   try {
-    (void)Scene::parse(text, "test.toml", {}, reg);
+    (void)Scene::parse(text, name, {}, reg);
   } catch (const SceneError& e) {
     std::vector<std::string> out;
     for (const auto& d : e.diagnostics()) out.push_back(d.str());

@@ -38,11 +38,10 @@ struct Context {
   /// (docs/adr/0008-core-point-and-mesh-layer.md). Serial unless a driver sets another.
   std::shared_ptr<Communicator> comm = serial_communicator();
   /// True once the run wants the step in progress abandoned (a stop during a long step,
-  /// docs/checkpoints.md): long loops over points (the layer's pair loop and neighbour
-  /// search) ask it now and then and may return early, leaving their results unfinished;
-  /// rhs() then returns a Failure and the run rolls back to the step's start. Empty: never.
+  /// docs/checkpoints.md): long loops over points (the layer's ordered pair loops) ask it
+  /// now and then and may return early, leaving their results unfinished; rhs() then
+  /// returns a Failure and the run rolls back to the step's start. Empty: never.
   std::function<bool()> stop_requested;
-  [[nodiscard]] bool stop_now() const { return stop_requested && stop_requested(); }
   /// Creates a nested component (kernel, riemann, ...) from its validated Params; the
   /// returned object keeps its plugin library loaded.
   std::function<std::shared_ptr<void>(Category, const Params&)> create;

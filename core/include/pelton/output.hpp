@@ -16,6 +16,13 @@ namespace pelton {
 /// Writes `content` to `path` atomically (temporary file + rename). Throws std::runtime_error.
 void write_file_atomic(const std::filesystem::path& path, std::string_view content);
 
+/// A CSV field as Pelton's CSV files write it: in double quotes (a quote doubled) when it
+/// holds a comma, a quote, CR or LF; as it is otherwise (study.csv, pelton reference).
+[[nodiscard]] std::string csv_quote(std::string_view field);
+/// The fields of one line written that way (no line breaks inside fields; CRs outside
+/// quotes are dropped, so CRLF files read the same).
+[[nodiscard]] std::vector<std::string> csv_split(std::string_view line);
+
 /// CSV of samples: columns x[,y,z],rho,u[,v,w],p,domain,weight.
 std::string samples_csv(const std::vector<std::pair<std::string, Samples>>& samples, const Tait& eos);
 
