@@ -40,6 +40,7 @@ const char* to_string(ParamType t) {
     case ParamType::real_array: return "real array";
     case ParamType::component: return "component";
     case ParamType::table: return "table";
+    case ParamType::table_array: return "array of tables";
   }
   return "unknown";
 }
@@ -98,11 +99,18 @@ std::string ParamSpec::describe() const {
       kind += fmt::format(" or table {{ {} }}", detail::join(keys));
     }
   }
+  if (type == ParamType::table_array && nested) {
+    // The entries' keys with their types, e.g. "array of tables { name (string, required), x (real array) }".
+    std::vector<std::string> keys;
+    for (const auto& k : nested->specs())
+      keys.push_back(fmt::format("{} ({}{})", k.name, to_string(k.type), k.required ? ", required" : ""));
+    kind += keys.empty() ? " { }" : fmt::format(" {{ {} }}", detail::join(keys));
+  }
   std::vector<std::string> parts;
   if (required) parts.emplace_back("required");
   if (default_value) parts.push_back("default " + format_value(*default_value));
   if (type == ParamType::component && !default_type.empty()) parts.push_back(fmt::format("default '{}'", default_type));
-  if (type == ParamType::real_array) {
+  if (type == ParamType::real_array || type == ParamType::table_array) {
     if (min_length == max_length) parts.push_back(fmt::format("{} entries", min_length));
     else if (max_length == SIZE_MAX && min_length > 0) parts.push_back(fmt::format("at least {} entries", min_length));
     else if (max_length != SIZE_MAX) parts.push_back(fmt::format("{} to {} entries", min_length, max_length));
@@ -161,6 +169,11 @@ ParamSpec& Schema::component(std::string name, Category c, std::string default_t
 }
 ParamSpec& Schema::table(std::string name, Schema nested, std::string doc) {
   ParamSpec& s = add(std::move(name), ParamType::table, std::move(doc));
+  s.nested = std::make_shared<const Schema>(std::move(nested));
+  return s;
+}
+ParamSpec& Schema::tables(std::string name, Schema nested, std::string doc) {
+  ParamSpec& s = add(std::move(name), ParamType::table_array, std::move(doc));
   s.nested = std::make_shared<const Schema>(std::move(nested));
   return s;
 }
@@ -255,6 +268,19 @@ Params Params::sub(std::string_view key) const {
                                         impl_->path.empty() ? "<root>" : impl_->path, key));
   }
   return Params(it->second);
+}
+
+std::vector<Params> Params::tables(std::string_view key) const {
+  const auto it = impl_->lists.find(key);
+  if (it == impl_->lists.end()) {
+    if (impl_->values.contains(key)) wrong_type(*impl_, key, "an array of tables");
+    throw std::out_of_range(fmt::format("parameters '{}' have no array of tables '{}'",
+                                        impl_->path.empty() ? "<root>" : impl_->path, key));
+  }
+  std::vector<Params> out;
+  out.reserve(it->second.size());
+  for (const auto& e : it->second) out.emplace_back(e);
+  return out;
 }
 
 std::string Params::type() const { return impl_->type; }

@@ -46,6 +46,9 @@ struct Params::Impl {
   std::vector<std::string> keys;  ///< keys with a value, in schema (or scene) order
   std::map<std::string, SourcePos, std::less<>> key_pos;  ///< absent: defaulted (use pos)
   std::map<std::string, std::shared_ptr<const Impl>, std::less<>> subs;
+  /// Entries of arrays of tables (ParamType::table_array), in order; `values` holds the
+  /// same entries as a toml::array of tables.
+  std::map<std::string, std::vector<std::shared_ptr<const Impl>>, std::less<>> lists;
   // Validation bookkeeping, so that later semantic checks skip what is already reported.
   bool ok = true;  ///< no diagnostic anywhere in this table's subtree
   std::set<std::string, std::less<>> invalid;  ///< scalar keys whose value was rejected or missing

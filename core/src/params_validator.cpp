@@ -230,6 +230,7 @@ std::string expected_text(const ParamSpec& spec) {
     }
     case ParamType::table: return "a table";
     case ParamType::component: return "a table";
+    case ParamType::table_array: return "an array of tables";
   }
   return "a value";
 }
@@ -284,6 +285,7 @@ void insert_default(const ParamSpec& spec, toml::table& out) {
       break;
     case ParamType::component:
     case ParamType::table:
+    case ParamType::table_array:
       break;
   }
   throw std::logic_error(fmt::format("schema of '{}': default value does not match type {}", spec.name,
@@ -300,7 +302,8 @@ void insert_placeholder(const ParamSpec& spec, toml::table& out) {
     case ParamType::choice:
       out.insert_or_assign(spec.name, spec.choices.empty() ? std::string() : spec.choices.front());
       return;
-    case ParamType::real_array: out.insert_or_assign(spec.name, toml::array{}); return;
+    case ParamType::real_array:
+    case ParamType::table_array: out.insert_or_assign(spec.name, toml::array{}); return;
     case ParamType::component:
     case ParamType::table: out.insert_or_assign(spec.name, toml::table{}); return;
   }
@@ -370,6 +373,11 @@ std::shared_ptr<Params::Impl> Validator::table(const toml::table* in, const Sche
       out->keys.push_back(spec.name);
       continue;
     }
+    if (spec.type == ParamType::table_array) {
+      if (!n && spec.required) missing();
+      table_list(n, spec, key_path, npos, *out);
+      continue;
+    }
     const bool nested = spec.type == ParamType::component || spec.type == ParamType::table;
     if (nested) {
       // An optional component without a default may be left out (has() is then false).
@@ -414,6 +422,59 @@ std::shared_ptr<Params::Impl> Validator::table(const toml::table* in, const Sche
   }
   out->ok = error_count() == before;
   return out;
+}
+
+void Validator::table_list(const toml::node* n, const ParamSpec& spec, const std::string& path,
+                           const SourcePos& pos, Params::Impl& out) {
+  if (spec.default_value)  // the absent key is the empty list; a default could only disagree
+    throw std::logic_error(fmt::format("schema of '{}': an array of tables takes no default value", spec.name));
+  const Schema empty;
+  const Schema& schema = spec.nested ? *spec.nested : empty;
+  std::vector<std::shared_ptr<const Params::Impl>> entries;
+  toml::array values;
+  bool ok = true;
+  const toml::array* a = n ? n->as_array() : nullptr;
+  // An array without a single table (`[1, 2]`, `["a"]`) is the wrong type as a whole; an
+  // array that mixes tables and other values has wrong entries.
+  const bool any_table = a && std::any_of(a->begin(), a->end(), [](const toml::node& e) { return e.is_table(); });
+  if (n && (!a || (!a->empty() && !any_table))) {
+    std::string message = fmt::format("{}: expected an array of tables, got {}", path, describe_node(*n));
+    if (n->is_table() && pos.file.rfind(override_source_prefix, 0) == 0) {
+      // `--set KEY.NAME=VALUE` made KEY a table: overrides cannot reach into an entry.
+      message += fmt::format("; --set cannot set a key of one entry of an array of tables: give the whole "
+                             "array instead, e.g. --set '{}=[{{ ... }}, {{ ... }}]'",
+                             path);
+    }
+    error(pos, std::move(message));
+    ok = false;
+  } else if (a) {
+    if (a->size() < spec.min_length || a->size() > spec.max_length) {
+      error(pos, fmt::format("{} has {} entr{}; expected {}", path, a->size(), a->size() == 1 ? "y" : "ies",
+                             length_text(spec)));
+      ok = false;
+    }
+    for (std::size_t k = 0; k < a->size(); ++k) {
+      const toml::node& e = *a->get(k);
+      const std::string entry = fmt::format("{}[{}]", path, k);
+      const SourcePos epos = pos_of(e, pos);
+      std::shared_ptr<Params::Impl> child;
+      if (const toml::table* t = e.as_table()) {
+        child = table(t, schema, entry, epos);
+      } else {
+        error(epos, fmt::format("{}: expected a table (an entry of the array of tables {}), got {}", entry, path,
+                                describe_node(e)));
+        child = placeholder(entry, epos, {});
+      }
+      ok = ok && child->ok;
+      values.push_back(child->values);
+      entries.push_back(std::move(child));
+    }
+  }
+  // Absent (and optional): the empty list. Invalid: what could be validated, or nothing.
+  if (!ok || (!n && spec.required)) out.invalid.insert(spec.name);
+  out.values.insert_or_assign(spec.name, std::move(values));
+  out.lists.insert_or_assign(spec.name, std::move(entries));
+  out.keys.push_back(spec.name);
 }
 
 bool Validator::scalar(const toml::node& n, const ParamSpec& spec, const std::string& path, Params::Impl& out) {
@@ -523,6 +584,7 @@ bool Validator::scalar(const toml::node& n, const ParamSpec& spec, const std::st
     }
     case ParamType::component:
     case ParamType::table:
+    case ParamType::table_array:
       break;
   }
   return wrong_type();

@@ -90,6 +90,10 @@ class Validator {
 
   /// Checks a scalar or array value; on success stores it into `out.values[spec.name]`.
   bool scalar(const toml::node& n, const ParamSpec& spec, const std::string& path, Params::Impl& out);
+  /// Checks an array of tables (ParamType::table_array; null: absent) and stores its
+  /// entries into `out.values[spec.name]` (a toml::array of tables) and `out.lists`.
+  void table_list(const toml::node* n, const ParamSpec& spec, const std::string& path, const SourcePos& pos,
+                  Params::Impl& out);
   bool in_range(Real v, const ParamSpec& spec) const;
   void unknown_keys(const toml::table& in, const Schema& schema, const std::string& path,
                     std::string_view skip_key, const std::string& owner);

@@ -263,3 +263,204 @@ TEST(OrTable, TheTableFormIsValidatedAgainstItsSchemaAndReadWithSub) {
   const pelton::ParamSpec* r = schema.find("region");
   EXPECT_NE(r->describe().find("real array or table { lower, upper }"), std::string::npos) << r->describe();
 }
+
+// ---- arrays of tables (Schema::tables) ------------------------------------------------------
+
+namespace {
+pelton::Schema probes_schema() {
+  pelton::Schema probe;
+  probe.string("name", "probe name").require();
+  probe.reals("x", "position").length(1, 3).def(std::vector<double>{0.0});
+  probe.integer("every", "sampling interval in steps").def(std::int64_t{1}).at_least(1);
+  pelton::Schema output;
+  output.tables("probes", probe, "sampling points").length(0, 3);
+  pelton::Schema s;
+  s.table("output", output, "what a run writes");
+  pelton::Schema box;
+  box.reals("lower", "lower corner").length(2, 2).require();
+  box.reals("upper", "upper corner").length(2, 2).require();
+  s.tables("fluid", box, "boxes filled with fluid");
+  return s;
+}
+std::vector<std::string> probe_errors(std::string_view text) { return from_toml_errors(text, probes_schema()); }
+}  // namespace
+
+TEST(TableArray, NameAndDescribeShowTheEntriesKeys) {
+  EXPECT_STREQ(pelton::to_string(pelton::ParamType::table_array), "array of tables");
+  const pelton::Schema s = probes_schema();
+  const pelton::ParamSpec* probes = s.find("output")->nested->find("probes");
+  ASSERT_NE(probes, nullptr);
+  EXPECT_EQ(probes->type, pelton::ParamType::table_array);
+  EXPECT_EQ(probes->describe(),
+            "array of tables { name (string, required), x (real array), every (integer) } (0 to 3 entries): "
+            "sampling points");
+  EXPECT_EQ(s.find("fluid")->describe(),
+            "array of tables { lower (real array, required), upper (real array, required) }: boxes filled with fluid");
+}
+
+TEST(TableArray, BothTomlFormsValidateToTheSameValues) {
+  const auto headers = pelton::Params::from_toml(
+      "[[fluid]]\nlower = [0, 0]\nupper = [1, 2]\n[[fluid]]\nlower = [1, 0]\nupper = [2, 2.5]\n", probes_schema(),
+      "p.toml");
+  const auto inline_form = pelton::Params::from_toml(
+      "fluid = [ { lower = [0, 0], upper = [1, 2] }, { lower = [1, 0], upper = [2, 2.5] } ]\n", probes_schema(),
+      "p.toml");
+  for (const pelton::Params& p : {headers, inline_form}) {
+    ASSERT_TRUE(p.has("fluid"));
+    EXPECT_TRUE(p.is_array("fluid"));
+    const std::vector<pelton::Params> boxes = p.tables("fluid");
+    ASSERT_EQ(boxes.size(), 2u);
+    EXPECT_EQ(boxes[0].reals("lower"), (std::vector<double>{0.0, 0.0}));
+    EXPECT_EQ(boxes[0].reals("upper"), (std::vector<double>{1.0, 2.0}));
+    EXPECT_EQ(boxes[1].reals("lower"), (std::vector<double>{1.0, 0.0}));
+    EXPECT_EQ(boxes[1].reals("upper"), (std::vector<double>{2.0, 2.5}));
+    EXPECT_EQ(boxes[0].path(), "fluid[0]");
+    EXPECT_EQ(boxes[1].path(), "fluid[1]");
+  }
+  EXPECT_EQ(headers.keys(), inline_form.keys());
+}
+
+TEST(TableArray, DefaultsAreFilledPerEntry) {
+  const auto p = pelton::Params::from_toml(
+      "[output]\n[[output.probes]]\nname = 'a'\n[[output.probes]]\nname = 'b'\nx = [0.5]\nevery = 10\n",
+      probes_schema(), "p.toml");
+  const auto probes = p.sub("output").tables("probes");
+  ASSERT_EQ(probes.size(), 2u);
+  EXPECT_EQ(probes[0].string("name"), "a");
+  EXPECT_EQ(probes[0].reals("x"), std::vector<double>{0.0});
+  EXPECT_EQ(probes[0].integer("every"), 1);
+  EXPECT_EQ(probes[0].keys(), (std::vector<std::string>{"name", "x", "every"}));
+  EXPECT_EQ(probes[1].string("name"), "b");
+  EXPECT_EQ(probes[1].reals("x"), std::vector<double>{0.5});
+  EXPECT_EQ(probes[1].integer("every"), 10);
+  EXPECT_EQ(probes[0].path(), "output.probes[0]");
+  EXPECT_EQ(probes[1].path(), "output.probes[1]");
+}
+
+TEST(TableArray, AnAbsentKeyGivesAnEmptyList) {
+  const auto p = pelton::Params::from_toml("", probes_schema(), "p.toml");
+  EXPECT_TRUE(p.has("fluid"));
+  EXPECT_TRUE(p.tables("fluid").empty());
+  EXPECT_TRUE(p.sub("output").has("probes"));
+  EXPECT_TRUE(p.sub("output").tables("probes").empty());
+  const auto q = pelton::Params::from_toml("fluid = []", probes_schema(), "p.toml");
+  EXPECT_TRUE(q.tables("fluid").empty());
+  const auto d = pelton::Params::defaults(probes_schema());
+  EXPECT_TRUE(d.tables("fluid").empty());
+  pelton::Schema with_default;
+  with_default.tables("boxes", pelton::Schema{}, "boxes").def(std::int64_t{1});  // a schema bug
+  EXPECT_THROW((void)pelton::Params::defaults(with_default), std::logic_error);
+}
+
+TEST(TableArray, AccessorsRejectOtherTypes) {
+  const auto p = pelton::Params::from_toml("[[fluid]]\nlower = [0, 0]\nupper = [1, 1]\n", probes_schema(), "p.toml");
+  EXPECT_THROW((void)p.tables("output"), std::logic_error);  // a table, not an array of tables
+  EXPECT_THROW((void)p.sub("fluid"), std::logic_error);
+  EXPECT_THROW((void)p.tables("nope"), std::out_of_range);
+  EXPECT_FALSE(p.is_table("fluid"));
+}
+
+TEST(TableArray, UnknownKeyInAnEntryIsReportedWithItsIndexAndLine) {
+  EXPECT_EQ(probe_errors("[output]\n[[output.probes]]\nname = 'a'\n\n[[output.probes]]\nnam = 'b'\n"),
+            (std::vector<std::string>{
+                "p.toml:5:1: error: missing required key output.probes[1].name (string: probe name)",
+                "p.toml:6:1: error: unknown key output.probes[1].nam; did you mean 'name'? valid: every, name, x",
+            }));
+  EXPECT_EQ(probe_errors("fluid = [ { lower = [0, 0], upper = [1, 2] },\n"
+                         "          { lower = [0, 0], uper = [1, 2] } ]\n"),
+            (std::vector<std::string>{
+                "p.toml:2:11: error: missing required key fluid[1].upper (real array: upper corner)",
+                "p.toml:2:29: error: unknown key fluid[1].uper; did you mean 'upper'? valid: lower, upper",
+            }));
+}
+
+TEST(TableArray, EntriesValuesAreCheckedAgainstTheEntrySchema) {
+  EXPECT_EQ(probe_errors("[[output.probes]]\nname = 'a'\nevery = 0\nx = [1, 2, 3, 4]\n"),
+            (std::vector<std::string>{
+                "p.toml:3:9: error: output.probes[0].every = 0 is out of range; valid: >= 1",
+                "p.toml:4:5: error: output.probes[0].x has 4 entries; expected 1 to 3 entries",
+            }));
+}
+
+TEST(TableArray, WrongTypesArePositionedErrors) {
+  EXPECT_EQ(probe_errors("fluid = 3\n"),
+            std::vector<std::string>{"p.toml:1:9: error: fluid: expected an array of tables, got integer 3"});
+  EXPECT_EQ(probe_errors("fluid = [1, 2]\n"),
+            std::vector<std::string>{"p.toml:1:9: error: fluid: expected an array of tables, got array [1, 2]"});
+  EXPECT_EQ(probe_errors("fluid = { lower = [0, 0], upper = [1, 1] }\n"),
+            std::vector<std::string>{"p.toml:1:9: error: fluid: expected an array of tables, got table"});
+  EXPECT_EQ(probe_errors("fluid = [ { lower = [0, 0], upper = [1, 1] }, 'box' ]\n"),
+            std::vector<std::string>{"p.toml:1:47: error: fluid[1]: expected a table (an entry of the array of tables "
+                                     "fluid), got string 'box'"});
+}
+
+TEST(TableArray, EntryCountOutsideTheLengthIsAPositionedError) {
+  EXPECT_EQ(probe_errors("[output]\nprobes = [{ name = 'a' }, { name = 'b' }, { name = 'c' }, { name = 'd' }]\n"),
+            std::vector<std::string>{"p.toml:2:10: error: output.probes has 4 entries; expected 0 to 3 entries"});
+  pelton::Schema box;
+  box.real("a", "a").def(0.0);
+  pelton::Schema s;
+  s.tables("boxes", box, "at least one").length(1, SIZE_MAX);
+  s.tables("needed", box, "required").require();
+  EXPECT_EQ(from_toml_errors("boxes = []\nneeded = [{}]\n", s),
+            std::vector<std::string>{"p.toml:1:9: error: boxes has 0 entries; expected at least 1 entry"});
+  EXPECT_EQ(from_toml_errors("", s), std::vector<std::string>{
+                                         "p.toml:1:1: error: missing required key needed (array of tables: required)"});
+  // An absent optional key is the empty list, whatever length() says.
+  const auto p = pelton::Params::from_toml("needed = [{}, { a = 2 }]", s, "p.toml");
+  EXPECT_TRUE(p.tables("boxes").empty());
+  EXPECT_DOUBLE_EQ(p.tables("needed")[1].real("a"), 2.0);
+}
+
+TEST(TableArray, EntriesArePositionedThroughDiag) {
+  const auto p = pelton::Params::from_toml(
+      "[output]\n[[output.probes]]\nname = 'a'\n\n[[output.probes]]\nname =  'b'\n", probes_schema(), "p.toml");
+  const auto probes = p.sub("output").tables("probes");
+  ASSERT_EQ(probes.size(), 2u);
+  EXPECT_EQ(probes[0].pos().str(), "p.toml:2:1");
+  EXPECT_EQ(probes[1].pos().str(), "p.toml:5:1");
+  EXPECT_EQ(probes[1].pos("name").str(), "p.toml:6:9");
+  EXPECT_EQ(probes[1].pos("every").str(), "p.toml:5:1");  // defaulted: the entry's position
+  EXPECT_EQ(probes[1].diag("name", "duplicate probe name").str(), "p.toml:6:9: error: duplicate probe name");
+  EXPECT_EQ(probes[0].diag({}, "probe outside the domain").str(), "p.toml:2:1: error: probe outside the domain");
+  try {
+    probes[1].fail("name", "bad");
+    FAIL() << "fail() returned";
+  } catch (const pelton::SceneError& e) {
+    EXPECT_STREQ(e.what(), "p.toml:6:9: error: bad");
+  }
+  const auto q = pelton::Params::from_toml(
+      "fluid = [ { lower = [0, 0], upper = [1, 2] },\n  { lower = [1, 0], upper = [2, 2] } ]\n", probes_schema(),
+      "p.toml");
+  EXPECT_EQ(q.tables("fluid")[1].pos().str(), "p.toml:2:3");
+  EXPECT_EQ(q.tables("fluid")[1].diag("upper", "x").str(), "p.toml:2:29: error: x");
+}
+
+TEST(TableArray, OverridesCannotReachIntoAnEntryAndSaySo) {
+  // `--set KEY.NAME=VALUE` where the scene writes KEY as an array of tables: the override
+  // passes through a value that is not a table (scene.cpp, apply_override).
+  const auto through = config_test::errors(config_test::base_scene + "\n[[extra]]\nname = 'a'\n",
+                                           config_test::sets({"extra.name=x"}));
+  EXPECT_TRUE(std::any_of(through.begin(), through.end(), [](const std::string& e) {
+    return e == "--set extra.name: error: cannot set extra.name: extra is array [{ ... }], not a table";
+  })) << ::testing::PrintToString(through);
+  // An index in the key is not a bare key: refused when the override is parsed.
+  EXPECT_THROW((void)pelton::parse_override("output.probes[0].name=x"), pelton::SceneError);
+  // Where the scene has no such key, the override creates a table; the validator says
+  // that an entry cannot be set and how to give the whole array instead.
+  try {
+    (void)pelton::Params::from_toml("[output]\nprobes = { name = 'x' }\n", probes_schema(), "--set output.probes.name");
+    ADD_FAILURE() << "accepted";
+  } catch (const pelton::SceneError& e) {
+    ASSERT_EQ(e.diagnostics().size(), 1u);
+    EXPECT_EQ(e.diagnostics()[0].str(),
+              "--set output.probes.name: error: output.probes: expected an array of tables, got table; --set cannot "
+              "set a key of one entry of an array of tables: give the whole array instead, e.g. --set "
+              "'output.probes=[{ ... }, { ... }]'");
+  }
+  // The whole array as one override value is accepted.
+  const auto whole = pelton::Params::from_toml("[output]\nprobes = [{ name = 'x' }, { name = 'y', every = 2 }]\n",
+                                               probes_schema(), "--set output.probes");
+  EXPECT_EQ(whole.sub("output").tables("probes")[1].integer("every"), 2);
+  EXPECT_EQ(whole.sub("output").tables("probes")[1].pos().str(), "--set output.probes");
+}

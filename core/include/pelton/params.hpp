@@ -54,7 +54,8 @@ class SceneError : public std::runtime_error {
   std::vector<Diagnostic> diags_;
 };
 
-enum class ParamType { real, integer, boolean, string, choice, real_array, component, table };
+/// `table_array` is an array of tables with a fixed schema per entry (Schema::tables).
+enum class ParamType { real, integer, boolean, string, choice, real_array, component, table, table_array };
 [[nodiscard]] const char* to_string(ParamType t);
 
 using ParamValue = std::variant<Real, std::int64_t, bool, std::string, std::vector<Real>>;
@@ -69,10 +70,11 @@ struct ParamSpec {
   std::optional<Real> min, max;      ///< inclusive bounds (numbers and array entries)
   bool min_exclusive = false;        ///< strict lower bound (e.g. densities > 0)
   std::vector<std::string> choices;  ///< for ParamType::choice
-  std::size_t min_length = 0, max_length = SIZE_MAX;  ///< for real_array
+  std::size_t min_length = 0, max_length = SIZE_MAX;  ///< entries, for real_array and table_array
   Category category = Category::kernel;  ///< for ParamType::component
   std::string default_type;              ///< component used when the key is absent
-  /// For ParamType::table: the nested table's schema. For ParamType::component with
+  /// For ParamType::table: the nested table's schema; for ParamType::table_array: the
+  /// schema of every entry. For ParamType::component with
   /// local alternatives (core tables such as `initial`): type name -> schema, used
   /// instead of the registry.
   std::shared_ptr<const Schema> nested;
@@ -112,6 +114,21 @@ class Schema {
   ParamSpec& component(std::string name, Category c, std::string default_type, std::string doc);
   /// A nested table with a fixed schema (e.g. `left = { rho = 1100.0, u = 0.0 }`).
   ParamSpec& table(std::string name, Schema nested, std::string doc);
+  /// An array of tables, each entry validated against `nested` (defaults filled per entry),
+  /// written either as TOML's array-of-tables syntax or as an inline array of inline tables:
+  ///
+  ///     [[output.probes]]        # one entry per header
+  ///     name = "a"
+  ///     [[output.probes]]
+  ///     name = "b"
+  ///
+  ///     probes = [ { name = "a" }, { name = "b" } ]   # the same, inline (in [output])
+  ///
+  /// `.length(lo, hi)` bounds the number of entries of a written array; `.require()` makes
+  /// the key mandatory. An absent optional key is the empty list (whatever length() says):
+  /// has() is then true and Params::tables() returns no entries. No default can be declared.
+  /// Entries are named `KEY[0]`, `KEY[1]`, ... (0-based) in paths and diagnostics.
+  ParamSpec& tables(std::string name, Schema nested, std::string doc);
   /// A table `{ type = "ALT", ... }` whose keys are validated against the alternative's schema.
   ParamSpec& variant(std::string name, std::vector<std::pair<std::string, Schema>> alternatives,
                      std::string default_type, std::string doc);
@@ -145,6 +162,11 @@ class Params {
   [[nodiscard]] bool is_table(std::string_view key) const;
   /// Nested table (a component's parameters, or a sub-table such as `left`).
   [[nodiscard]] Params sub(std::string_view key) const;
+  /// The entries of an array of tables (Schema::tables), in order; empty when the key was
+  /// absent. Entry k has path() "PATH.KEY[k]" and pos() where the entry was written (its
+  /// `[[...]]` header or its `{`), so diag()/fail() on it are positioned like any table.
+  /// Throws std::logic_error if `key` is not an array of tables, std::out_of_range if absent.
+  [[nodiscard]] std::vector<Params> tables(std::string_view key) const;
   /// For a component value: the component name (its `type`).
   [[nodiscard]] std::string type() const;
   [[nodiscard]] std::vector<std::string> keys() const;
