@@ -122,6 +122,7 @@ void write_checkpoint(const fs::path& file, const Checkpoint& c, const std::func
                 {"snapshot", k.snapshot},
                 {"next_output", std::bit_cast<std::uint64_t>(k.next_output)},
                 {"next_checkpoint", std::bit_cast<std::uint64_t>(k.next_checkpoint)},
+                {"next_probe", std::bit_cast<std::uint64_t>(k.next_probe)},
                 {"wall_time_s", k.wall_time_s},
                 {"segments", k.segments},
                 {"initial_mass", std::bit_cast<std::uint64_t>(k.initial.mass)},
@@ -208,6 +209,7 @@ Checkpoint read_checkpoint(const fs::path& file) {
     c.clock.snapshot = k.at("snapshot").get<std::size_t>();
     c.clock.next_output = real(k.at("next_output"));
     c.clock.next_checkpoint = real(k.at("next_checkpoint"));
+    if (k.contains("next_probe")) c.clock.next_probe = real(k.at("next_probe"));
     c.clock.wall_time_s = k.at("wall_time_s").get<double>();
     c.clock.segments = k.at("segments").get<std::size_t>();
     c.clock.initial.mass = real(k.at("initial_mass"));
@@ -280,7 +282,9 @@ bool restart_may_change(std::string_view key) {
                                                    "run.stop_writes", "run.abandon_after"};
   for (auto k : free_keys)
     if (key == k) return true;
-  // What a run writes does not change what it computes.
+  // What a run writes does not change what it computes; but probes.csv's columns and
+  // rows continue the file the run wrote so far, so the probes stay as they were.
+  if (key.starts_with("output.probe")) return false;
   return key.starts_with("run.checkpoint_") || key.starts_with("output.");
 }
 

@@ -223,7 +223,8 @@ bool is_pelton_output(std::string_view name) {
       if (c < '0' || c > '9') return false;
     name = name.substr(0, dot);
   }
-  if (name == "final.csv" || name == "summary.json" || name == "failed_state.csv" || name == profile_index_name)
+  if (name == "final.csv" || name == "summary.json" || name == "failed_state.csv" || name == profile_index_name ||
+      name == "probes.csv")
     return true;
   if (profile_number(name)) return true;
   if (vtk::is_vtk_output(name)) return true;

@@ -1,6 +1,7 @@
 // Scene files: parsing, overrides, validation of the whole scene, run context and
 // reference solution (see scene.hpp and docs/scenes.md).
 #include "pelton/scene.hpp"
+#include "pelton/probes.hpp"
 
 #include <fmt/format.h>
 
@@ -345,7 +346,13 @@ class SceneBuilder {
 
     add(*root, "domains", stage_domains(out.context));
     if (domain_count_ > 1 || doc_.contains("coupling")) add(*root, "coupling", stage_coupling(out.context));
-    add(*root, "output", core_table("output", detail::output_schema()));
+    auto output = core_table("output", detail::output_schema());
+    if (output->ok && dim_ok_ && geometry_ok_) {
+      std::vector<Diagnostic> probe_diags;
+      check_probes(Params(output), dim_, bounds_, probe_diags);
+      for (auto& d : probe_diags) v_.error(d.pos, d.message);
+    }
+    add(*root, "output", std::move(output));
     out.root = Params(std::move(root));
     return out;
   }

@@ -159,6 +159,27 @@ Schema output_schema() {
             "also write VTK XML snapshots (particles .vtp, FV blocks .vtr, a .pvd collection) at every "
             "run.output_every and at the end, for ParaView (docs/output.md)")
       .def(false);
+  s.real("probe_every",
+         "simulated-time interval of the probes.csv rows (the first step past each multiple; 0: every step)")
+      .def(0.0)
+      .at_least(0.0);
+  Schema probe;
+  probe.string("name", "the probe's column in probes.csv").require();
+  probe.choice("type", {"point", "front"},
+               "point: a quantity at a fixed point (the FV cell holding it, else the Shepard average of the "
+               "particles reaching it; nan where none does); front: the largest coordinate of any particle "
+               "along `axis`")
+      .def(std::string("point"));
+  probe.choice("quantity", {"p", "rho", "u", "v", "w"}, "what a point probe measures: pressure (Pa), density "
+                                                          "(kg/m^3) or a velocity component (m/s)")
+      .def(std::string("p"));
+  probe.reals("at", "a point probe's position (m, one entry per dimension, inside the box; on a wall face for "
+                    "the wall pressure)")
+      .length(1, 3);
+  probe.choice("axis", {"x", "y", "z"}, "a front probe's axis").def(std::string("x"));
+  s.tables("probes", std::move(probe),
+           "probes written to probes.csv at t = 0 and every probe_every seconds ([[output.probes]] tables; "
+           "docs/output.md)");
   return s;
 }
 

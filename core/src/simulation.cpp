@@ -1,5 +1,6 @@
 // The run loop and the run summary.
 #include "pelton/simulation.hpp"
+#include "pelton/probes.hpp"
 
 #include <fcntl.h>
 #include <fmt/format.h>
@@ -138,7 +139,8 @@ std::vector<std::string> remove_earlier_outputs(const fs::path& dir, const Check
       if (const auto st = checkpoint_step(name); st && *st <= from->clock.steps) continue;
       if (const auto pn = profile_number(name); pn && *pn < from->clock.snapshot) continue;
       if (const auto vn = vtk::snapshot_number(name); vn && *vn < from->clock.snapshot) continue;
-      if (name == profile_index_name || name == vtk::collection_name) continue;  // trimmed below
+      if (name == profile_index_name || name == vtk::collection_name || name == probe_file_name)
+        continue;  // trimmed below
     }
     doomed.push_back(it->path());
   }
@@ -146,6 +148,11 @@ std::vector<std::string> remove_earlier_outputs(const fs::path& dir, const Check
   for (const auto& f : doomed) {
     std::error_code e2;
     if (fs::remove(f, e2)) removed.push_back(f.filename().string());
+  }
+  if (from) {
+    // The probe rows after the checkpoint's time: the continued run writes them again.
+    if (const std::size_t dropped = trim_probe_file(dir / probe_file_name, from->clock.t))
+      removed.push_back(fmt::format("{} ({} row{})", probe_file_name, dropped, dropped == 1 ? "" : "s"));
   }
   const auto index = dir / profile_index_name;
   if (from && fs::exists(index, ec)) {
@@ -293,6 +300,16 @@ Simulation::Simulation(const Scene& scene, Registry& registry)
     for (auto& [n, d] : domains_) ptrs.emplace_back(n, d.get());
     coupling_ = std::make_unique<CouplingManager>(cp, std::move(ptrs), interpolator_, ctx_);
   }
+  // A front probe measures particles: a scene without them has no front to follow.
+  bool particles = false;
+  for (auto& [n, d] : domains_) particles = particles || d->particle_coupling() != nullptr;
+  const Params out = scene.output();
+  if (!particles && out.has("probes"))
+    for (const Params& p : out.tables("probes"))
+      if (p.string("type") == "front")
+        p.fail("type", fmt::format("{}: a front probe follows particles, and no domain of this scene has any "
+                                   "(a front probe of FV cells would be the block's face); use a point probe",
+                                   p.path()));
 }
 
 Simulation::~Simulation() {
@@ -450,6 +467,11 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
   clock.initial = totals();
   clock.next_output = output_every > 0 ? output_every : never;
   clock.next_checkpoint = checkpoint_every > 0 ? checkpoint_every : never;
+  // [[output.probes]]: a probes.csv row at t = 0, then at the first step past each multiple
+  // of output.probe_every (every step when it is 0).
+  const std::vector<ProbeSpec> probes = probes_of(scene_.output());
+  const Real probe_every = scene_.output().real("probe_every");
+  clock.next_probe = probes.empty() ? never : 0.0;
   if (ctl.restart) {
     restore(*ctl.restart);
     const CheckpointClock& k = ctl.restart->clock;
@@ -460,6 +482,8 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
     else if (!std::isfinite(k.next_output)) clock.next_output = k.t + output_every;
     if (!(checkpoint_every > 0)) clock.next_checkpoint = never;
     else if (!std::isfinite(k.next_checkpoint)) clock.next_checkpoint = k.t + checkpoint_every;
+    if (probes.empty()) clock.next_probe = never;
+    else if (!std::isfinite(k.next_probe)) clock.next_probe = k.t + probe_every;  // a checkpoint without probes
     log().info("restarted from {} at t = {:.6g} s, step {}", ctl.restart_file.string(), k.t, k.steps);
   }
   const Totals t0 = clock.initial;
@@ -512,6 +536,18 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
                "{} s) and writes {} (run.stop_writes = \"{}\")", abandon_after, what,
                stop_writes);
   }
+
+  // Appends the probes' row at time t (the header first when the file is new).
+  Real& next_probe = clock.next_probe;
+  auto write_probes = [&] {
+    next_probe = probe_every > 0 ? next_scheduled_time(next_probe, probe_every, t + t_tol) : t + t_tol;
+    if (!opt.write_files) return;
+    const auto file = opt.output_dir / probe_file_name;
+    std::error_code ec;
+    std::string text = std::filesystem::exists(file, ec) ? std::string() : probe_header(probes);
+    text += probe_row(t, evaluate_probes(probes, ctx_.dim, ctx_.eos, ptrs));
+    append_to_file(file, text);
+  };
 
   auto write_checkpoint_now = [&] {
     if (!opt.write_files) return;
@@ -601,6 +637,7 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
   integrator.set_stop(ctx_.stop_requested);
   save_good();
 
+  if (t >= next_probe - t_tol) write_probes();  // t = 0 (a restart wrote its time's row before)
   // A snapshot due at the checkpoint's time (a stop came while it was being written).
   if (ctl.restart && t >= next_output - t_tol) {
     if (write_profile()) next_output = next_scheduled_time(next_output, output_every, t + t_tol);
@@ -658,6 +695,7 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
     // At most one snapshot and one checkpoint per step, whatever the intervals; the next
     // times are computed, not found by repeated addition (which stalls below the spacing
     // of doubles at t).
+    if (t >= next_probe - t_tol) write_probes();
     const bool checkpoint_due = t >= next_checkpoint - t_tol;
     if (checkpoint_due) next_checkpoint = next_scheduled_time(next_checkpoint, checkpoint_every, t + t_tol);
     if (t >= next_output - t_tol) {

@@ -8,3 +8,5 @@ pelton_add_test(sph_convergence_tests SOURCES sph_convergence_test.cpp LABELS sp
 target_include_directories(sph_convergence_tests PRIVATE "${sph_dir}" "${CMAKE_CURRENT_SOURCE_DIR}")
 pelton_add_test(sph_plugin_tests SOURCES sph_plugin_test.cpp LABELS sph)
 pelton_add_test(parallel_tests SOURCES parallel_test.cpp LABELS sph fv)
+# Free surfaces: fluid blocks, walls under gravity, the shipped tanks and the dam break.
+pelton_add_test(sph_free_surface_tests SOURCES sph_free_surface_test.cpp LABELS sph)

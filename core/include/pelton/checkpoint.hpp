@@ -39,6 +39,9 @@ struct CheckpointClock {
   std::size_t snapshot = 0;  ///< index of the next profile_NNNN.csv
   Real next_output = std::numeric_limits<Real>::infinity();
   Real next_checkpoint = std::numeric_limits<Real>::infinity();
+  /// The next probes.csv row (infinity without probes). Absent from checkpoints written
+  /// before probes: such a restart schedules them from its own time.
+  Real next_probe = std::numeric_limits<Real>::infinity();
   double wall_time_s = 0;  ///< wall time of the run so far, over all its segments
   std::size_t segments = 1;  ///< 1 + number of restarts behind this checkpoint
   Totals initial;            ///< totals at t = 0, so that drifts stay relative to the start

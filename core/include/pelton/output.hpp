@@ -75,7 +75,7 @@ class SamplesCsvWriter {
 [[nodiscard]] std::size_t samples_csv_row_bytes(int dim);
 
 /// Pelton's own output file names in a run folder: final.csv, summary.json,
-/// failed_state.csv, profiles.csv (the snapshot index), profile_NNNN.csv,
+/// failed_state.csv, profiles.csv (the snapshot index), probes.csv, profile_NNNN.csv,
 /// checkpoint_NNNNNNNNN.ckpt, the VTK files (vtk::is_vtk_output(): NAME_NNNN.vtp/.vtr,
 /// NAME_final.vtp/.vtr, snapshots.pvd) and their temporaries (.tmp.NAME.PID).
 [[nodiscard]] bool is_pelton_output(std::string_view file_name);

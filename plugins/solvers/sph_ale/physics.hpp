@@ -242,12 +242,44 @@ inline void renormalise_gradients(const Real* l, const V<D>& gr, const M<D>& gv,
 
 // ---- §2.8 boundary images (ghost particles) --------------------------------------------------
 
+/// docs/theory.md §2.8 (eq. 2.8a): the density of a wall image under gravity, the parent's
+/// Tait column continued to the image's height,
+///     q_g = q_p + (gamma - 1) g . (x_g - x_p) / c0^2,   q = (rho / rho0)^(gamma - 1),
+/// so that a fluid at rest sees the pressure its column has beyond the wall, not its own
+/// (the plain mirror, rho_g = rho_p, makes dp/dn = 0 at the wall: the bottom layer sinks).
+/// g_dx = g . (x_g - x_p). Without gravity (g_dx = 0) the plain mirror.
+inline Real hydrostatic_image_density(const Tait& eos, Real rho_p, Real g_dx) {
+  if (g_dx == 0) return rho_p;
+  const Real e = eos.gamma - 1.0;
+  const Real q = Tait::power(rho_p / eos.rho0, e) + e * g_dx / (eos.c0 * eos.c0);
+  return q > 0 ? eos.rho0 * std::pow(q, 1.0 / e) : 0.0;
+}
+
+/// docs/theory.md §2.8 (eq. 2.8b): the normal density slope that the hydrostatic column adds
+/// to a wall image's mirrored gradient, 2 rho_p g_d / c_p^2: the mirror of a hydrostatic
+/// gradient rho g / c^2 flips its normal part, this restores it.
+inline Real hydrostatic_image_slope(const Tait& eos, Real rho_p, Real g_d) {
+  if (g_d == 0) return 0.0;
+  const Real c = eos.sound_speed(rho_p);
+  return 2.0 * rho_p * g_d / (c * c);
+}
+
+/// docs/theory.md §7.3: the density gradient of a fluid at hydrostatic rest, rho g / c^2
+/// (dp = rho g . dx, drho = dp / c^2): the MUSCL gradient of an FV cell seen as an SPH
+/// neighbour under gravity.
+template <int D>
+inline V<D> hydrostatic_gradient(const Tait& eos, Real rho, const V<D>& g) {
+  const Real c = eos.sound_speed(rho);
+  return (rho / (c * c)) * g;
+}
+
 /// docs/theory.md §2.8: a ghost's gradients are the mirror images of its parent's across
 /// axis d: rho_g(x) = rho_p(Mx), v_g(x) = S v_p(Mx) with S flipping v_d at walls only;
-/// zero at inlets and outlets, whose state is imposed.
+/// zero at inlets and outlets, whose state is imposed. `wall_slope`: the hydrostatic
+/// normal density slope of a wall image under gravity (hydrostatic_image_slope()).
 template <int D>
 inline void mirror_gradients(BoundaryType type, int d, const Real* grho_p, const Real* gvel_p, Real* grho_g,
-                             Real* gvel_g) {
+                             Real* gvel_g, Real wall_slope = 0.0) {
   Eigen::Map<V<D>> gr(grho_g);
   Eigen::Map<M<D>> gv(gvel_g);
   if (type == BoundaryType::inlet || type == BoundaryType::outlet) {
@@ -259,7 +291,10 @@ inline void mirror_gradients(BoundaryType type, int d, const Real* grho_p, const
   gr[d] = -gr[d];
   gv = Eigen::Map<const M<D>>(gvel_p);
   gv.col(d) *= -1.0;
-  if (type == BoundaryType::wall) gv.row(d) *= -1.0;
+  if (type == BoundaryType::wall) {
+    gv.row(d) *= -1.0;
+    gr[d] += wall_slope;
+  }
 }
 
 /// docs/theory.md §2.7: a ghost's L is its parent's with the normal row and column negated.

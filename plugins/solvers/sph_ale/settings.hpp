@@ -3,11 +3,13 @@
 // a schema cannot express (sph_ale_plugin.cpp and the validator use them).
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstddef>
 #include <limits>
 #include <optional>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include "pelton/boundary.hpp"
 #include "pelton/domain.hpp"
@@ -28,6 +30,9 @@ struct Settings {
   /// Verlet skin of the neighbour list, in units of the support radius (0: new cell
   /// search at every stage). Results do not depend on it.
   Real skin = 0.15;
+  /// Where the fluid is at the start (`fluid` regions, their union): the lattice points
+  /// inside one of them get a particle, the rest of the box is empty. Empty: the whole box.
+  std::vector<Box> fluid;
 };
 
 /// Initial particle lattice: `particles` along x (spacing dx = Lx / particles); along the
@@ -46,6 +51,14 @@ struct Lattice {
   }
 };
 
+/// A lattice point x is fluid: inside one of the regions (closed boxes), or no regions.
+inline bool in_fluid(const std::vector<Box>& fluid, const Real* x, int dim) {
+  if (fluid.empty()) return true;
+  for (const Box& r : fluid)
+    if (r.contains(x, dim)) return true;
+  return false;
+}
+
 inline Lattice make_lattice(int dim, const Box& b, Index particles) {
   Lattice l;
   const Real dx = (b.upper[0] - b.lower[0]) / static_cast<Real>(particles);
@@ -57,6 +70,23 @@ inline Lattice make_lattice(int dim, const Box& b, Index particles) {
     l.spacing[d] = len / static_cast<Real>(l.count[d]);
   }
   return l;
+}
+
+/// Lattice points (cell centres lower + (k + 1/2) spacing) inside the closed box r: the
+/// product over the axes of the indices k whose centre lies in [r.lower, r.upper].
+inline Index lattice_points_in(int dim, const Box& b, const Lattice& l, const Box& r) {
+  Index t = 1;
+  for (int d = 0; d < dim; ++d) {
+    const auto a = static_cast<std::size_t>(d);
+    const Real s = l.spacing[a];
+    const Real lo = std::ceil((r.lower[a] - b.lower[a]) / s - 0.5);
+    const Real hi = std::floor((r.upper[a] - b.lower[a]) / s - 0.5);
+    const Real k0 = std::max<Real>(lo, 0.0), k1 = std::min<Real>(hi, static_cast<Real>(l.count[a] - 1));
+    if (!(k1 >= k0)) return 0;
+    const auto c = static_cast<Index>(k1 - k0) + 1;
+    if (__builtin_mul_overflow(t, c, &t)) return std::numeric_limits<Index>::max();
+  }
+  return t;
 }
 
 /// Parameter problems a schema cannot express: (key, message) of the first one.

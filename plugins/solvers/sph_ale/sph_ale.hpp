@@ -80,8 +80,10 @@ class SphAle final : public Domain, public ParticleCoupling {
     if (ctx.dim != D) throw std::invalid_argument("sph-ale: context dimension differs from the template");
     if (!kernel_ || !riemann_) throw std::invalid_argument("sph-ale: kernel and Riemann solver required");
     if (!ctx.initial) throw std::invalid_argument("sph-ale: no initial condition");
-    for (int f = 0; f < 2 * D; ++f)
+    for (int f = 0; f < 2 * D; ++f) {
       bc_[static_cast<std::size_t>(f)] = ctx.boundaries[static_cast<std::size_t>(f)];
+      wall_[static_cast<std::size_t>(f)] = ctx.boundaries[static_cast<std::size_t>(f)].type == BoundaryType::wall;
+    }
     for (int d = 0; d < D; ++d) {
       periodic_[d] = bc_[static_cast<std::size_t>(2 * d)].type == BoundaryType::periodic;
       gravity_[d] = ctx.gravity[static_cast<std::size_t>(d)];
@@ -97,7 +99,7 @@ class SphAle final : public Domain, public ParticleCoupling {
     }
 
     const Lattice lat = make_lattice(D, bounds_, s.particles);
-    n_ = static_cast<std::size_t>(lat.total(D));
+    const auto lattice_points = static_cast<std::size_t>(lat.total(D));
     h_ = s.h_over_dx * lat.spacing[0];
     radius_ = kernel_->support() * h_;
     verlet_ = layer::VerletPairs<D>(periodic_, lower_of(bounds_), upper_of(bounds_), radius_, s.skin);
@@ -106,23 +108,35 @@ class SphAle final : public Domain, public ParticleCoupling {
     Real w0 = 1;
     for (int d = 0; d < D; ++d) w0 *= lat.spacing[d];
 
+    // The lattice points in the fluid regions (all of them without regions), x fastest.
+    const auto lattice_point = [&](std::size_t index) {
+      std::array<Real, 3> x{0, 0, 0};
+      for (int d = 0; d < D; ++d) {
+        const auto c = static_cast<std::size_t>(lat.count[d]);
+        x[d] = bounds_.lower[d] + (static_cast<Real>(index % c) + 0.5) * lat.spacing[d];
+        index /= c;
+      }
+      return x;
+    };
+    std::vector<std::size_t> fluid_points;
+    if (!s.fluid.empty()) {
+      for (std::size_t q = 0; q < lattice_points; ++q)
+        if (in_fluid(s.fluid, lattice_point(q).data(), D)) fluid_points.push_back(q);
+      if (fluid_points.empty()) throw std::invalid_argument("sph-ale: the fluid regions hold no lattice point");
+    }
+    n_ = s.fluid.empty() ? lattice_points : fluid_points.size();
     pts_.owned = n_;
     pts_.number(comm_->first_global_id(n_));
     state_.assign(n_ * (2 * D + 2), 0.0);
-    std::array<Index, 3> k{0, 0, 0};
     for (std::size_t p = 0; p < n_; ++p) {
-      std::array<Real, 3> x{0, 0, 0}, v{0, 0, 0};
-      for (int d = 0; d < D; ++d) x[d] = bounds_.lower[d] + (static_cast<Real>(k[d]) + 0.5) * lat.spacing[d];
+      const std::array<Real, 3> x = lattice_point(s.fluid.empty() ? p : fluid_points[p]);
+      std::array<Real, 3> v{0, 0, 0};
       Real rho = 0;
       ctx.initial(x.data(), rho, v.data());
       for (int d = 0; d < D; ++d) state_[p * D + d] = x[d];
       state_[ow() + p] = w0;
       state_[om() + p] = w0 * rho;
       for (int d = 0; d < D; ++d) state_[op() + p * D + d] = w0 * rho * v[d];
-      for (int d = 0; d < D; ++d) {  // x fastest
-        if (++k[d] < lat.count[d]) break;
-        k[d] = 0;
-      }
     }
     state_changed(0.0);
   }
@@ -270,6 +284,13 @@ class SphAle final : public Domain, public ParticleCoupling {
       for (int d = 0; d < D; ++d)
         finite = finite && std::isfinite(state_[i * D + d]) && std::isfinite(state_[op() + i * D + d]);
       if (!finite) return failure(i, "non-finite state");
+      for (int d = 0; d < D; ++d) {
+        if (periodic_[d]) continue;
+        const Real x = state_[i * D + d];
+        if (x < bounds_.lower[d] || x > bounds_.upper[d])
+          return failure(i, std::string("particle left the box through the ") + "xyz"[d] +
+                                (x < bounds_.lower[d] ? "min" : "max") + " face");
+      }
       if (!(state_[ow() + i] > 0)) return failure(i, "non-positive volume");
       const Real rho = state_[om() + i] / state_[ow() + i];
       if (!(rho > 0)) return failure(i, "non-positive density");
@@ -599,6 +620,8 @@ class SphAle final : public Domain, public ParticleCoupling {
         for (int d = 0; d < D; ++d) px.push_back(overlap_.cells.x[l * D + d]);
         pvol.push_back(overlap_.cells.volume[l]);
       }
+      if (overlap_active_) make_cell_images(px, pvol);
+      pts_.external += cell_images_.size();
     } else {
       images_.follow(pts_);  // no external points: the candidates are reused only without
     }
@@ -609,11 +632,17 @@ class SphAle final : public Domain, public ParticleCoupling {
     prho.resize(np);
     pv.resize(np * D);
     pv0.resize(np * D);
-    for (std::size_t l = 0; l < pts_.external; ++l) {
+    const std::size_t ncells = pts_.external - cell_images_.size();
+    for (std::size_t l = 0; l < ncells; ++l) {
       const std::size_t p = pts_.external_begin() + l;
       prho[p] = overlap_.cells.rho[l];
       for (int d = 0; d < D; ++d) pv[p * D + d] = overlap_.cells.v[l * D + d];
       transport_of(&px[p * D], &pv[p * D], &pv0[p * D]);
+    }
+    // Their images, after their parents (edge and corner images after the face ones).
+    for (std::size_t g = 0; g < cell_images_.size(); ++g) {
+      const auto& im = cell_images_[g];
+      image_state(im.face, pts_.external_begin() + im.parent, pts_.external_begin() + ncells + g, 0.0);
     }
     if (rebuild) verlet_.search(px.data(), np, n_, !overlap_active_);
     verlet_.filter(px.data(), pairs_, parallel_min);
@@ -738,22 +767,65 @@ class SphAle final : public Domain, public ParticleCoupling {
   /// the boundary state of the face (ghost_state), the parent's tangential velocity, and
   /// the parent's v0 mirrored (the mirror image moves mirrored).
   void ghost_states(Real t) {
+    for (std::size_t g = 0; g < images_.size(); ++g) {
+      const auto& im = images_.images()[g];
+      image_state(im.face, im.parent, pts_.images_begin() + g, t);
+    }
+  }
+
+  /// docs/theory.md §1.5, §2.8: the state of image point q of point p across `face`: the
+  /// boundary state of §1.5, under gravity at a wall the parent's hydrostatic column (eq.
+  /// 2.8a), the parent's tangential velocity, v0 with its normal part negated.
+  void image_state(int face, std::size_t p, std::size_t q, Real t) {
     std::vector<Real>& prho = pts_.rho;
     std::vector<Real>& pv = pts_.v;
     std::vector<Real>& pv0 = pts_.v0;
-    for (std::size_t g = 0; g < images_.size(); ++g) {
-      const auto& im = images_.images()[g];
-      const std::size_t p = im.parent, q = pts_.images_begin() + g;
-      const int d = im.face / 2;
-      Real rho_g = 0, un_g = 0;
-      ghost_state(bc_[static_cast<std::size_t>(im.face)], im.face, eos_, t, prho[p], pv[p * D + d], rho_g, un_g);
-      prho[q] = rho_g;
-      for (int e = 0; e < D; ++e) {
-        pv[q * D + e] = pv[p * D + e];
-        pv0[q * D + e] = pv0[p * D + e];
+    const int d = face / 2;
+    Real rho_g = 0, un_g = 0;
+    const BoundarySpec& b = bc_[static_cast<std::size_t>(face)];
+    ghost_state(b, face, eos_, t, prho[p], pv[p * D + d], rho_g, un_g);
+    if (b.type == BoundaryType::wall && gravity_[d] != 0) {
+      const Real* x = pts_.x.data();
+      rho_g = physics::hydrostatic_image_density(eos_, prho[p], gravity_[d] * (x[q * D + d] - x[p * D + d]));
+    }
+    prho[q] = rho_g;
+    for (int e = 0; e < D; ++e) {
+      pv[q * D + e] = pv[p * D + e];
+      pv0[q * D + e] = pv0[p * D + e];
+    }
+    pv[q * D + d] = un_g;
+    pv0[q * D + d] = -pv0[p * D + d];
+  }
+
+  /// docs/theory.md §2.8, §7.3: mirror images of the overlap's cells (the external points
+  /// [external_begin, +cells)) across the non-periodic faces within reach, appended to the
+  /// external range, so that a covered particle next to a wall sees the block's fluid
+  /// beyond it as any particle sees its neighbours' images (without them its support is
+  /// empty beyond the wall and its pressure pushes it through). Images of earlier images
+  /// give the edges and corners, as for particles.
+  void make_cell_images(std::vector<Real>& px, std::vector<Real>& pvol) {
+    cell_images_.clear();
+    const std::size_t first = pts_.external_begin(), ncells = overlap_.cells.size();
+    const Real reach = verlet_.reach();
+    for (int d = 0; d < D; ++d) {
+      if (periodic_[d]) continue;
+      const std::size_t candidates = ncells + cell_images_.size();
+      for (int side = 0; side < 2; ++side) {
+        const int face = 2 * d + side;
+        const Real plane = side ? bounds_.upper[d] : bounds_.lower[d];
+        for (std::size_t c = 0; c < candidates; ++c) {
+          const std::size_t p = first + c;
+          const Real dist = side ? plane - px[p * D + d] : px[p * D + d] - plane;
+          if (dist < 0 || dist >= reach) continue;
+          cell_images_.push_back({static_cast<std::uint32_t>(c), face});
+          std::array<Real, D> xi{};
+          for (int e = 0; e < D; ++e) xi[static_cast<std::size_t>(e)] = px[p * D + e];
+          xi[static_cast<std::size_t>(d)] = 2.0 * plane - xi[static_cast<std::size_t>(d)];
+          for (int e = 0; e < D; ++e) px.push_back(xi[static_cast<std::size_t>(e)]);
+          const Real vol = pvol[p];
+          pvol.push_back(vol);
+        }
       }
-      pv[q * D + d] = un_g;
-      pv0[q * D + d] = -pv0[p * D + d];
     }
   }
 
@@ -794,10 +866,17 @@ class SphAle final : public Domain, public ParticleCoupling {
     for (std::size_t g = 0; g < images_.size(); ++g) {
       const auto& im = images_.images()[g];
       const std::size_t p = im.parent, q = pts_.images_begin() + g;
-      physics::mirror_gradients<D>(bc_[static_cast<std::size_t>(im.face)].type, im.face / 2, &grho_[p * D],
-                                   &gvel_[p * D * D], &grho_[q * D], &gvel_[q * D * D]);
+      const int d = im.face / 2;
+      physics::mirror_gradients<D>(bc_[static_cast<std::size_t>(im.face)].type, d, &grho_[p * D],
+                                   &gvel_[p * D * D], &grho_[q * D], &gvel_[q * D * D],
+                                   physics::hydrostatic_image_slope(eos_, pts_.rho[p], gravity_[d]));
     }
+    // External points (cells and their images) under gravity: the hydrostatic gradient,
+    // the profile about which the FV block reconstructs (§3.7, §7.3); zero without gravity.
+    if (gravity_ != V::Zero())
+      for (std::size_t p = n_solid; p < np; ++p) vec_at(grho_, p) = physics::hydrostatic_gradient<D>(eos_, pts_.rho[p], gravity_);
   }
+  static Eigen::Map<V> vec_at(std::vector<Real>& a, std::size_t p) { return Eigen::Map<V>(a.data() + p * D); }
 
   /// The pair terms of every pair through the layer's ordered scatter: per block of
   /// pairs the reconstruction and one batched Riemann call (fill_batch(), solve()), then
@@ -1029,7 +1108,12 @@ class SphAle final : public Domain, public ParticleCoupling {
     // Reconstructed velocities (for the tangential part): D > 1 only.
     const Real* v_l = D > 1 ? blk.vl.data() + o * D : nullptr;
     const Real* v_r = D > 1 ? blk.vr.data() + o * D : nullptr;
-    const physics::PairFlux<D> f = physics::pair_flux<D>(gn, blk.mf[o], blk.pf[o], n, v_l, v_r);
+    // docs/theory.md §2.8: a wall is impermeable, its images exchange no mass.
+    const std::size_t g = j - pts_.images_begin();
+    const std::size_t c = j - pts_.external_begin() - overlap_.cells.size();
+    const bool wall = (g < pts_.images && wall_[images_.images()[g].face]) ||
+                      (c < cell_images_.size() && wall_[cell_images_[c].face]);
+    const physics::PairFlux<D> f = physics::pair_flux<D>(gn, wall ? 0.0 : blk.mf[o], blk.pf[o], n, v_l, v_r);
     const Real tv = physics::volume_rate(Eigen::Map<const V>(&pts_.v0[i * D]), Eigen::Map<const V>(&pts_.v0[j * D]), gw);
     const auto momentum = [&](std::size_t q) -> V {
       if constexpr (Difference) return physics::with_own_pressure<D>(f.momentum, gn, pown_[q], n);
@@ -1051,6 +1135,10 @@ class SphAle final : public Domain, public ParticleCoupling {
   }
 
   Settings set_;
+  std::array<bool, 2 * D> wall_{};  ///< face f is a wall (its images carry no mass flux)
+  /// Images of the overlap's cells (make_cell_images()): parent = cell index, or an earlier
+  /// image's index + number of cells.
+  std::vector<typename layer::MirrorImages<D>::Image> cell_images_;
   Tait eos_;
   Box bounds_;
   std::array<BoundarySpec, 2 * D> bc_{};

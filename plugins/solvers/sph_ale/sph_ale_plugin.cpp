@@ -43,6 +43,15 @@ pelton::Schema sph_schema() {
            "slope limiter of the MUSCL reconstruction of primitive (rho, v) to the pair midpoint; "
            "none = first order, unlimited = central slopes (smooth problems only)")
       .def(std::string("minmod"));
+  pelton::Schema region;
+  region.reals("lower", "lower corner of the block (m, one entry per dimension)").require().length(1, 3);
+  region.reals("upper", "upper corner of the block (m, one entry per dimension)").require().length(1, 3);
+  s.tables("fluid", std::move(region),
+           "where the fluid is at the start: blocks { lower = [...], upper = [...] } (their union; "
+           "[[domains.NAME.fluid]] tables or an inline array). Particles are placed on the lattice "
+           "of the whole box (see particles) at the points inside a block; the rest of the box is "
+           "empty, and fluid next to empty space has a free surface (p = 0 beyond it). Absent: the "
+           "whole box is fluid");
   s.boolean("renormalise",
             "renormalised kernel gradients (L_i = [sum_j w_j gradW_ij (x) (x_j - x_i)]^-1): exact "
             "gradients of linear fields, removes the kernel-moment error M1 != 1; fluxes use the "
@@ -67,7 +76,60 @@ Settings settings_of(const pelton::Params& p) {
   s.h_over_dx = k.has("h_over_dx") ? k.real("h_over_dx") : 2.0;
   s.limiter = pelton::limiter_from_string(p.string("limiter")).value_or(pelton::Limiter::minmod);
   s.renormalise = p.boolean("renormalise");
+  for (const pelton::Params& r : p.tables("fluid")) {
+    pelton::Box b;
+    const auto lo = r.reals("lower"), hi = r.reals("upper");
+    for (std::size_t d = 0; d < 3; ++d) {
+      b.lower[d] = d < lo.size() ? lo[d] : 0.0;
+      b.upper[d] = d < hi.size() ? hi[d] : 0.0;
+    }
+    s.fluid.push_back(b);
+  }
   return s;
+}
+
+/// The fluid regions: one entry per dimension, lower < upper, inside the box, and at least
+/// one lattice point in each (else the block would silently be empty).
+bool check_fluid(const pelton::Params& p, const pelton::Context& ctx, std::vector<pelton::Diagnostic>& out) {
+  static constexpr const char* axes[] = {"x", "y", "z"};
+  const std::vector<pelton::Params> regions = p.tables("fluid");
+  const pelton::sph::Lattice l = pelton::sph::make_lattice(ctx.dim, ctx.bounds, p.integer("particles"));
+  const std::size_t before = out.size();
+  for (const pelton::Params& r : regions) {
+    const auto lo = r.reals("lower"), hi = r.reals("upper");
+    const auto dim = static_cast<std::size_t>(ctx.dim);
+    if (lo.size() != dim || hi.size() != dim) {
+      out.push_back(r.diag(lo.size() != dim ? "lower" : "upper",
+                           fmt::format("{}: needs {} entr{} (run.dimension = {}), got {}", r.path(), dim,
+                                       dim == 1 ? "y" : "ies", ctx.dim, lo.size() != dim ? lo.size() : hi.size())));
+      continue;
+    }
+    bool ok = true;
+    for (std::size_t d = 0; d < dim && ok; ++d) {
+      const Real len = ctx.bounds.upper[d] - ctx.bounds.lower[d];
+      const Real tol = 1e-12 * std::max<Real>(1.0, std::abs(len));
+      if (!(lo[d] < hi[d])) {
+        out.push_back(r.diag("upper", fmt::format("{}: the block is empty along {}: lower = {:g} is not below "
+                                                  "upper = {:g}",
+                                                  r.path(), axes[d], lo[d], hi[d])));
+        ok = false;
+      } else if (lo[d] < ctx.bounds.lower[d] - tol || hi[d] > ctx.bounds.upper[d] + tol) {
+        out.push_back(r.diag(lo[d] < ctx.bounds.lower[d] - tol ? "lower" : "upper",
+                             fmt::format("{}: the block [{:g}, {:g}] along {} is not inside the box [{:g}, {:g}] "
+                                         "(geometry.lower/upper)",
+                                         r.path(), lo[d], hi[d], axes[d], ctx.bounds.lower[d], ctx.bounds.upper[d])));
+        ok = false;
+      }
+    }
+    if (!ok) continue;
+    pelton::Box b;
+    for (std::size_t d = 0; d < dim; ++d) b.lower[d] = lo[d], b.upper[d] = hi[d];
+    if (pelton::sph::lattice_points_in(ctx.dim, ctx.bounds, l, b) == 0)
+      out.push_back(r.diag("lower", fmt::format("{}: the block holds no particle: no lattice point (spacing {:.6g} "
+                                                "m along x) lies inside it; make it larger or use more particles",
+                                                r.path(), l.spacing[0])));
+  }
+  return out.size() == before;
 }
 
 std::size_t velocity_entries(const pelton::Params& p) {
@@ -85,6 +147,7 @@ void check_sph(const pelton::Params& p, const pelton::Context& ctx, std::vector<
       // The kernel's own validation reports its problems.
     }
   }
+  if (!check_fluid(p, ctx, out)) return;
   if (auto e = pelton::sph::validate(settings_of(p), ctx, support, velocity_entries(p))) {
     out.push_back(p.diag(e->first, e->second));
     return;

@@ -1,0 +1,247 @@
+// Free surfaces with SPH-ALE (docs/theory.md §2.8, docs/scenes.md "Fluid regions"): fluid
+// blocks place particles on the box lattice, walls under gravity hold a tank at rest (their
+// images carry the hydrostatic column and no mass), the shipped tanks and the dam break run
+// through the whole stack, and bad blocks are positioned errors.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "pelton/domain.hpp"
+#include "pelton/output.hpp"
+#include "pelton/registry.hpp"
+#include "pelton/scene.hpp"
+#include "pelton/simulation.hpp"
+#include "solver_test_support.hpp"
+#include "test_files.hpp"
+
+namespace {
+
+using pelton::Real;
+
+pelton::Registry& registry() {
+  static pelton::Registry reg({PELTON_TEST_PLUGIN_DIR});
+  return reg;
+}
+
+/// probes.csv as columns by name.
+struct Probes {
+  std::vector<std::string> names;
+  std::vector<std::vector<Real>> rows;
+  [[nodiscard]] std::size_t col(const std::string& n) const {
+    const auto it = std::find(names.begin(), names.end(), n);
+    EXPECT_NE(it, names.end()) << n;
+    return static_cast<std::size_t>(it - names.begin());
+  }
+  [[nodiscard]] Real at(std::size_t row, const std::string& n) const { return rows[row][col(n)]; }
+};
+
+Probes read_probes(const std::filesystem::path& file) {
+  Probes p;
+  std::ifstream in(file);
+  std::string line;
+  EXPECT_TRUE(std::getline(in, line)) << file;
+  p.names = pelton::csv_split(line);
+  while (std::getline(in, line)) {
+    std::vector<Real> r;
+    for (const auto& f : pelton::csv_split(line)) r.push_back(f == "nan" ? std::nan("") : std::stod(f));
+    p.rows.push_back(r);
+  }
+  return p;
+}
+
+/// Runs `text` (with overrides) into a fresh folder; the folder.
+std::filesystem::path run_into(const std::string& tag, const std::string& text,
+                               const std::vector<pelton::Override>& sets, pelton::RunResult& out) {
+  const auto dir = pelton::test::temp_dir("free_surface", tag);
+  const auto scene = pelton::Scene::parse(text, tag + ".toml", sets, registry());
+  pelton::Simulation sim(scene, registry());
+  out = sim.run({.output_dir = dir, .progress = false, .write_files = true});
+  return dir;
+}
+
+/// The exact Tait column of the shipped tanks (docs/theory.md §9.8): p at depth H - y.
+Real tait_column_pressure(Real depth) {
+  const pelton::Tait eos{1000.0, 20.0, 7.0};
+  const Real q = 1.0 + (eos.gamma - 1.0) * 9.81 * depth / (eos.c0 * eos.c0);
+  return eos.pressure(eos.rho0 * std::pow(q, 1.0 / (eos.gamma - 1.0)));
+}
+
+std::string box_scene(const std::string& blocks, int particles = 20) {
+  return "[run]\ndimension = 2\nend_time = 0.01\n\n[fluid]\nc0 = 20.0\ngravity = [0.0, -9.81]\n\n"
+         "[geometry]\nlower = [0.0, 0.0]\nupper = [1.0, 0.6]\n\n[initial]\ntype = \"hydrostatic\"\nsurface = 0.5\n\n"
+         "[domains.water]\nsolver = \"sph-ale\"\nparticles = " +
+         std::to_string(particles) + "\n" + blocks;
+}
+
+TEST(FluidBlocks, ParticlesFillTheUnionOfTheBlocksOnTheBoxLattice) {
+  // Spacing 0.05 (20 along x, 12 along y). Two overlapping blocks: [0, 0.3] x [0, 0.5]
+  // holds 6 x 10 lattice centres, [0.2, 0.6] x [0, 0.2] holds 8 x 4, 2 x 4 of them shared.
+  const std::string blocks =
+      "[[domains.water.fluid]]\nlower = [0.0, 0.0]\nupper = [0.3, 0.5]\n"
+      "[[domains.water.fluid]]\nlower = [0.2, 0.0]\nupper = [0.6, 0.2]\n";
+  const auto scene = pelton::Scene::parse(box_scene(blocks), "blocks.toml", {}, registry());
+  pelton::Simulation sim(scene, registry());
+  const pelton::Samples s = sim.samples(0);
+  ASSERT_EQ(s.size(), 60u + 32u - 8u);
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    const Real x = s.x[2 * i], y = s.x[2 * i + 1];
+    const bool in_a = x <= 0.3 && y <= 0.5, in_b = x >= 0.2 && x <= 0.6 && y <= 0.2;
+    EXPECT_TRUE(in_a || in_b) << x << " " << y;
+    // On the lattice of the whole box: centres at (k + 1/2) 0.05.
+    EXPECT_NEAR(std::fmod(x / 0.05, 1.0), 0.5, 1e-9);
+    EXPECT_NEAR(std::fmod(y / 0.05, 1.0), 0.5, 1e-9);
+    EXPECT_DOUBLE_EQ(s.weight[i], 0.05 * 0.05);
+  }
+  // No blocks: the whole box.
+  const auto full = pelton::Scene::parse(box_scene(""), "full.toml", {}, registry());
+  pelton::Simulation sim_full(full, registry());
+  EXPECT_EQ(sim_full.samples(0).size(), 20u * 12u);
+}
+
+TEST(FluidBlocks, BadBlocksArePositionedErrors) {
+  const std::string blocks =
+      "[[domains.water.fluid]]\nlower = [0.0, 0.0]\nupper = [1.0, 0.7]\n"       // outside along y
+      "[[domains.water.fluid]]\nlower = [0.5, 0.0]\nupper = [0.4, 0.2]\n"       // empty along x
+      "[[domains.water.fluid]]\nlower = [0.53, 0.53]\nupper = [0.57, 0.57]\n"   // no lattice point
+      "[[domains.water.fluid]]\nlower = [0.0]\nupper = [0.3, 0.3]\n";           // 1 entry in 2D
+  const auto e = pelton::test::diagnostics(box_scene(blocks), registry(), "bad.toml");
+  std::string all;
+  for (const auto& d : e) all += d + "\n";
+  EXPECT_NE(all.find("bad.toml:22:9: error: domains.water.fluid[0]: the block [0, 0.7] along y is not inside the box "
+                     "[0, 0.6]"),
+            std::string::npos)
+      << all;
+  EXPECT_NE(all.find("bad.toml:25:9: error: domains.water.fluid[1]: the block is empty along x"), std::string::npos)
+      << all;
+  EXPECT_NE(all.find("bad.toml:27:9: error: domains.water.fluid[2]: the block holds no particle"), std::string::npos)
+      << all;
+  EXPECT_NE(all.find("bad.toml:30:9: error: domains.water.fluid[3]: needs 2 entries (run.dimension = 2), got 1"),
+            std::string::npos)
+      << all;
+  // A schema error (a missing key) is reported first; the checks above run once the
+  // table is valid.
+  const auto m = pelton::test::diagnostics(box_scene("[[domains.water.fluid]]\nupper = [0.3, 0.3]\n"), registry(),
+                                           "missing.toml");
+  ASSERT_EQ(m.size(), 1u);
+  EXPECT_NE(m[0].find("missing.toml:20:1: error: missing required key domains.water.fluid[0].lower"),
+            std::string::npos)
+      << m[0];
+}
+
+TEST(FreeSurface, WallImagesHoldTheRestingColumnInItsFirstStep) {
+  // The shipped tank at t = 0: the bottom row of particles (y = dx/2) has the whole column
+  // above it. With images that continue the column (eq. 2.8a-b) the pressure term balances
+  // gravity there to a small part of g; plain mirrors (dp/dn = 0 at the wall) leave the
+  // bottom row with about half its support's pressure gradient, an acceleration of order g.
+  const auto scene = pelton::Scene::parse(pelton::test::read_scene("hydrostatic_tank_2d.toml"), "tank.toml", {},
+                                          registry());
+  pelton::Simulation sim(scene, registry());
+  pelton::Domain& d = *sim.domains()[0].second;
+  std::vector<Real> dudt(d.state().size());
+  ASSERT_FALSE(d.rhs(0.0, dudt).has_value());
+  const std::size_t n = d.points();
+  const auto u = d.state();
+  Real worst_bottom = 0, worst_inside = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const Real y = u[2 * i + 1], m = u[3 * n + i];
+    const Real ay = dudt[4 * n + 2 * i + 1] / m;  // [x | w | m | m v]
+    if (y < 0.02) worst_bottom = std::max(worst_bottom, std::abs(ay));
+    else if (y < 0.9) worst_inside = std::max(worst_inside, std::abs(ay));
+  }
+  std::printf("resting tank at t = 0: |a_y| bottom row <= %.3e m/s^2, interior <= %.3e m/s^2\n", worst_bottom,
+              worst_inside);
+  EXPECT_LT(worst_bottom, 0.05 * 9.81);
+  EXPECT_LT(worst_inside, 0.05 * 9.81);
+}
+
+TEST(FreeSurface, ShippedTankStaysAtRestForOneSecond) {
+  pelton::RunResult r;
+  const auto dir = run_into("tank", pelton::test::read_scene("hydrostatic_tank_2d.toml"), {}, r);
+  ASSERT_EQ(r.exit_code, 0);
+  ASSERT_TRUE(r.err_velocity);
+  const Probes p = read_probes(dir / "probes.csv");
+  ASSERT_GT(p.rows.size(), 90u);
+  const std::size_t last = p.rows.size() - 1;
+  EXPECT_DOUBLE_EQ(p.at(last, "t"), 1.0);
+  const Real sqrt_gh = std::sqrt(9.81 * 1.0), dx = 1.0 / 40.0;
+  std::printf("tank after 1 s: p = %.1f %.1f %.1f Pa (column %.1f %.1f %.1f, rho0 g d %.1f %.1f %.1f), "
+              "|v| Linf %.3e m/s, surface %+.4f dx, mass drift %.2e\n",
+              p.at(last, "p_025"), p.at(last, "p_050"), p.at(last, "p_075"), tait_column_pressure(0.75),
+              tait_column_pressure(0.5), tait_column_pressure(0.25), 7357.5, 4905.0, 2452.5, r.err_velocity->Linf,
+              (p.at(last, "surface") - p.at(0, "surface")) / dx, r.mass_drift);
+  for (const auto& [name, depth] : {std::pair{"p_025", 0.75}, std::pair{"p_050", 0.5}, std::pair{"p_075", 0.25}}) {
+    // The measure, rho0 g (H - y) within 1 %; the Tait column is 0.5-1 % above it
+    // (rho > rho0 under the surface), and the probes are within 0.2 % of the column.
+    EXPECT_NEAR(p.at(last, name), 1000.0 * 9.81 * depth, 0.01 * 1000.0 * 9.81 * depth) << name;
+    EXPECT_NEAR(p.at(last, name), tait_column_pressure(depth), 2e-3 * tait_column_pressure(depth)) << name;
+  }
+  EXPECT_LT(r.err_velocity->Linf, 1e-3 * sqrt_gh);
+  EXPECT_LT(std::abs(p.at(last, "v_050")), 3e-4 * sqrt_gh);
+  EXPECT_LT(std::abs(p.at(last, "surface") - p.at(0, "surface")), 0.1 * dx);
+  EXPECT_LT(std::abs(r.mass_drift), 1e-13);  // walls are impermeable: no mass through images
+}
+
+TEST(FreeSurface, CoupledTankRunsWithTheBlockSubmergedAndStaysNearRest) {
+  // The coupled variant: an FV block under the lower half. Measured (2026-12-22): |v| Linf
+  // 1.4e-2 m/s after 1 s (4.3e-3 sqrt(g H): short of the particle tank's 8e-4 sqrt(g H),
+  // the coupled interface is not well balanced yet), mass drift 6e-5 (the coupling is not
+  // conservative, ADR 0005), probes within 2 % of the column. These bounds hold that.
+  pelton::RunResult r;
+  const auto dir = run_into("coupled", pelton::test::read_scene("hydrostatic_tank_2d_coupled.toml"), {}, r);
+  ASSERT_EQ(r.exit_code, 0);
+  ASSERT_TRUE(r.err_velocity);
+  const Probes p = read_probes(dir / "probes.csv");
+  const std::size_t last = p.rows.size() - 1;
+  std::printf("coupled tank after 1 s: p = %.1f %.1f %.1f Pa, |v| Linf %.3e m/s, mass drift %.2e\n",
+              p.at(last, "p_025"), p.at(last, "p_050"), p.at(last, "p_075"), r.err_velocity->Linf, r.mass_drift);
+  for (const auto& [name, depth] :
+       {std::pair{"p_025", 0.7375}, std::pair{"p_050", 0.4875}, std::pair{"p_075", 0.2375}})
+    EXPECT_NEAR(p.at(last, name), tait_column_pressure(depth), 0.03 * tait_column_pressure(depth)) << name;
+  EXPECT_LT(r.err_velocity->Linf, 1e-2 * std::sqrt(9.81));
+  EXPECT_LT(std::abs(r.mass_drift), 1e-3);
+}
+
+TEST(DamBreak, CoarseRunKeepsMassExactEveryParticleInTheTankAndTheFrontBetweenMeasurementAndRitter) {
+  // a/dx = 20 (particles = 80), to T = t sqrt(2 g / a) = 3.5: through the impact on the
+  // right wall. check() fails the run if a particle leaves the tank.
+  pelton::RunResult r;
+  const auto dir = run_into("dam", pelton::test::read_scene("dam_break_2d.toml"),
+                            {{"domains.water.particles", "80"}, {"run.end_time", "0.30"}}, r);
+  ASSERT_EQ(r.exit_code, 0) << (r.failure ? r.failure->failure.what : "");
+  EXPECT_LT(std::abs(r.mass_drift), 1e-13);
+  const Probes p = read_probes(dir / "probes.csv");
+  const Real a = 0.146, k = std::sqrt(2 * 9.81 / a);
+  // Z(T) by linear interpolation of the front probe.
+  const auto z_at = [&](Real T) {
+    for (std::size_t i = 1; i < p.rows.size(); ++i) {
+      const Real t0 = p.at(i - 1, "t") * k, t1 = p.at(i, "t") * k;
+      if (t1 >= T) return (p.at(i - 1, "front") + (p.at(i, "front") - p.at(i - 1, "front")) * (T - t0) / (t1 - t0)) / a;
+    }
+    return std::nan("");
+  };
+  std::printf("dam break a/dx = 20: Z(1) = %.3f, Z(2) = %.3f, Z(2.5) = %.3f; %zu steps, %.2f s\n", z_at(1.0),
+              z_at(2.0), z_at(2.5), r.steps, r.wall_time_s);
+  // Before the impact the front only advances.
+  for (std::size_t i = 1; i < p.rows.size() && p.at(i, "front") < 3.9 * a; ++i)
+    EXPECT_GE(p.at(i, "front"), p.at(i - 1, "front") - 1e-12) << i;
+  // Between the measurements (Koshizuka & Oka 1996: Z = 2.24 at T = 1.94, 2.62 at 2.32;
+  // share/data/dam_break_front.csv) and the frictionless shallow-water bound Z = 1 + 2 T.
+  EXPECT_GT(z_at(2.0), 2.2);
+  EXPECT_LT(z_at(2.0), 2.9);
+  // It reaches the right wall (x = 4 a) and stays in the tank.
+  EXPECT_GT(p.at(p.rows.size() - 1, "front"), 3.9 * a);
+  EXPECT_LE(p.at(p.rows.size() - 1, "front"), 4.0 * a);
+  // The wall pressure probe sees the impact.
+  Real pmax = 0;
+  for (std::size_t i = 0; i < p.rows.size(); ++i)
+    if (!std::isnan(p.at(i, "p_wall"))) pmax = std::max(pmax, p.at(i, "p_wall"));
+  EXPECT_GT(pmax, 1000.0 * 9.81 * a);
+}
+
+}  // namespace
