@@ -64,6 +64,6 @@ include(PeltonPackage)
 
 # Scenes, studies and plotting scripts, so an installed pelton can run the seed cases; the
 # plugin template and the vectorised Riemann batch that docs/plugin-guide.md points to.
-install(DIRECTORY share/scenes share/studies share/plot share/templates DESTINATION ${CMAKE_INSTALL_DATADIR}/pelton)
+install(DIRECTORY share/scenes share/studies share/plot share/templates share/data DESTINATION ${CMAKE_INSTALL_DATADIR}/pelton)
 install(FILES plugins/riemann/linearized/linearized.hpp plugins/riemann/linearized/linearized_plugin.cpp
         DESTINATION ${CMAKE_INSTALL_DATADIR}/pelton/examples/linearized)

@@ -54,6 +54,8 @@ class Geometry {
  public:
   virtual ~Geometry() = default;
   virtual void add_mesh(std::size_t n, const Real* lower, const Real* upper) = 0;
+  /// Where fluid can be: the global box, unbounded along periodic axes (overlap::cut_particles).
+  virtual void set_fluid_box(const Box& b, const std::array<bool, 3>& periodic) = 0;
   [[nodiscard]] virtual overlap::CutResult cut(std::size_t n, const Real* x, const Real* w) const = 0;
 };
 
@@ -63,15 +65,25 @@ class GeometryD final : public Geometry {
   void add_mesh(std::size_t n, const Real* lower, const Real* upper) override {
     bins_.emplace_back(n, lower, upper);
   }
+  void set_fluid_box(const Box& b, const std::array<bool, 3>& periodic) override {
+    constexpr Real inf = std::numeric_limits<Real>::infinity();
+    for (int d = 0; d < D; ++d) {
+      const auto a = static_cast<std::size_t>(d);
+      fluid_.lo[d] = periodic[a] ? -inf : b.lower[a];
+      fluid_.hi[d] = periodic[a] ? inf : b.upper[a];
+    }
+  }
   [[nodiscard]] overlap::CutResult cut(std::size_t n, const Real* x, const Real* w) const override {
     std::vector<const overlap::CellBins<D>*> meshes;
     meshes.reserve(bins_.size());
     for (const auto& b : bins_) meshes.push_back(&b);
-    return overlap::cut_particles<D>(n, x, w, meshes);
+    return overlap::cut_particles<D>(n, x, w, meshes, &fluid_);
   }
 
  private:
   std::vector<overlap::CellBins<D>> bins_;
+  overlap::AaBox<D> fluid_{Vec<D>::Constant(-std::numeric_limits<Real>::infinity()),
+                           Vec<D>::Constant(std::numeric_limits<Real>::infinity())};
 };
 
 std::unique_ptr<Geometry> make_geometry(int dim) {
@@ -427,6 +439,11 @@ CouplingManager::CouplingManager(const Params& coupling,
   if (ctx.comm) I.comm = ctx.comm;
   I.geometry = make_geometry(ctx.dim);
   if (!I.geometry) coupling.fail({}, fmt::format("coupling: dimension {} is not supported (1, 2 or 3)", ctx.dim));
+  {
+    std::array<bool, 3> periodic{};
+    for (std::size_t d = 0; d < 3; ++d) periodic[d] = ctx.boundaries[2 * d].type == BoundaryType::periodic;
+    I.geometry->set_fluid_box(ctx.bounds, periodic);
+  }
 
   const std::string ts = coupling.has("time_stepping") ? coupling.string("time_stepping") : "subcycle";
   if (ts == "global") {

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdlib>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -17,12 +18,29 @@
 #include "pelton/registry.hpp"
 #include "pelton/scene.hpp"
 #include "pelton/simulation.hpp"
+#include "run_command.hpp"
 #include "solver_test_support.hpp"
 #include "test_files.hpp"
 
 namespace {
 
 using pelton::Real;
+using pelton_test::run_shell;
+
+const std::string kPython = "/usr/bin/python3";
+
+/// A Python module a script test needs (Debian package `package`): in CI (CI set) its absence
+/// fails the test, elsewhere it skips, saying why.
+#define REQUIRE_PYTHON_MODULE(module, package)                                                              \
+  do {                                                                                                    \
+    if (run_shell(kPython + " -c 'import " module "'").code != 0) {                                       \
+      const char* ci = std::getenv("CI");                                                                 \
+      const std::string why = "Python module " module " is missing; install Debian's " package            \
+                              " (.ci/install-deps does)";                                                 \
+      if (ci && *ci) FAIL() << why;                                                                       \
+      GTEST_SKIP() << why;                                                                                \
+    }                                                                                                     \
+  } while (false)
 
 pelton::Registry& registry() {
   static pelton::Registry reg({PELTON_TEST_PLUGIN_DIR});
@@ -187,24 +205,36 @@ TEST(FreeSurface, ShippedTankStaysAtRestForOneSecond) {
   EXPECT_LT(std::abs(r.mass_drift), 1e-13);  // walls are impermeable: no mass through images
 }
 
-TEST(FreeSurface, CoupledTankRunsWithTheBlockSubmergedAndStaysNearRest) {
-  // The coupled variant: an FV block under the lower half. Measured (2026-12-22): |v| Linf
-  // 1.4e-2 m/s after 1 s (4.3e-3 sqrt(g H): short of the particle tank's 8e-4 sqrt(g H),
-  // the coupled interface is not well balanced yet), mass drift 6e-5 (the coupling is not
-  // conservative, ADR 0005), probes within 2 % of the column. These bounds hold that.
+TEST(FreeSurface, CoupledTankStaysAtRestAndItsPressureIsContinuousAcrossTheBlock) {
+  // The coupled variant: an FV block [0, 1] x [0, 0.5] under the particles. Probes on a
+  // vertical line through the block's upper face y = 0.5: two cell centres below it (the
+  // block's cells) and two lattice heights above (Shepard averages of particles).
+  std::string text = pelton::test::read_scene("hydrostatic_tank_2d_coupled.toml");
+  for (const Real y : {0.4625, 0.4875, 0.5125, 0.5375})
+    text += "\n[[output.probes]]\nname = \"line_" + std::to_string(static_cast<int>(std::lround(y * 1e4))) +
+            "\"\nat = [0.5125, " + std::to_string(y) + "]\n";
   pelton::RunResult r;
-  const auto dir = run_into("coupled", pelton::test::read_scene("hydrostatic_tank_2d_coupled.toml"), {}, r);
+  const auto dir = run_into("coupled", text, {}, r);
   ASSERT_EQ(r.exit_code, 0);
   ASSERT_TRUE(r.err_velocity);
   const Probes p = read_probes(dir / "probes.csv");
   const std::size_t last = p.rows.size() - 1;
-  std::printf("coupled tank after 1 s: p = %.1f %.1f %.1f Pa, |v| Linf %.3e m/s, mass drift %.2e\n",
-              p.at(last, "p_025"), p.at(last, "p_050"), p.at(last, "p_075"), r.err_velocity->Linf, r.mass_drift);
+  const Real sqrt_gh = std::sqrt(9.81);
+  std::printf("coupled tank after 1 s: p = %.1f %.1f %.1f Pa, |v| Linf %.3e m/s (%.2e sqrt(gH)), mass drift %.2e\n",
+              p.at(last, "p_025"), p.at(last, "p_050"), p.at(last, "p_075"), r.err_velocity->Linf,
+              r.err_velocity->Linf / sqrt_gh, r.mass_drift);
   for (const auto& [name, depth] :
        {std::pair{"p_025", 0.7375}, std::pair{"p_050", 0.4875}, std::pair{"p_075", 0.2375}})
-    EXPECT_NEAR(p.at(last, name), tait_column_pressure(depth), 0.03 * tait_column_pressure(depth)) << name;
-  EXPECT_LT(r.err_velocity->Linf, 1e-2 * std::sqrt(9.81));
-  EXPECT_LT(std::abs(r.mass_drift), 1e-3);
+    EXPECT_NEAR(p.at(last, name), tait_column_pressure(depth), 2e-3 * tait_column_pressure(depth)) << name;
+  // Across the face: each probe on the column to 0.3 % (the jump between neighbours is
+  // the column's, rho g dy = 245 Pa, within 15 Pa).
+  for (const Real y : {0.4625, 0.4875, 0.5125, 0.5375}) {
+    const std::string name = "line_" + std::to_string(static_cast<int>(std::lround(y * 1e4)));
+    EXPECT_NEAR(p.at(last, name), tait_column_pressure(1.0 - y), 3e-3 * tait_column_pressure(1.0 - y)) << name;
+  }
+  EXPECT_LT(r.err_velocity->Linf, 1e-3 * sqrt_gh);
+  // The coupling is not conservative (ADR 0005): measured 1.7e-5.
+  EXPECT_LT(std::abs(r.mass_drift), 5e-5);
 }
 
 TEST(DamBreak, CoarseRunKeepsMassExactEveryParticleInTheTankAndTheFrontBetweenMeasurementAndRitter) {
@@ -242,6 +272,39 @@ TEST(DamBreak, CoarseRunKeepsMassExactEveryParticleInTheTankAndTheFrontBetweenMe
   for (std::size_t i = 0; i < p.rows.size(); ++i)
     if (!std::isnan(p.at(i, "p_wall"))) pmax = std::max(pmax, p.at(i, "p_wall"));
   EXPECT_GT(pmax, 1000.0 * 9.81 * a);
+
+  // share/plot/plot_dam_break.py scores the run against both experiments and draws it.
+  REQUIRE_PYTHON_MODULE("matplotlib", "python3-matplotlib");
+  const auto png = dir / "front.png";
+  const auto plot = run_shell(kPython + " \"" + PELTON_SOURCE_DIR + "/share/plot/plot_dam_break.py\" \"" +
+                              (dir / "probes.csv").string() + "=coarse\" --out \"" + png.string() + "\"");
+  ASSERT_EQ(plot.code, 0) << plot.out;
+  EXPECT_NE(plot.out.find("coarse: koshizuka_oka_1996: MAE = "), std::string::npos) << plot.out;
+  EXPECT_NE(plot.out.find("coarse: martin_moyce_1952: MAE = "), std::string::npos) << plot.out;
+  EXPECT_EQ(pelton::test::slurp(png).substr(1, 3), "PNG");
+}
+
+TEST(DamBreak, PysphComparisonScriptRunsPysphsOwnDamBreakAndWritesItsFront) {
+  // share/studies/dam_break_pysph.py (docs/studies.md "Dam break"), briefly: T = 0.3 at
+  // a/dx = 40 on one core (its first run compiles PySPH's generated code, ~10 s).
+  REQUIRE_PYTHON_MODULE("pysph", "python3-pysph");
+  const auto dir = pelton::test::temp_dir("free_surface", "pysph");
+  const auto r = run_shell(kPython + " \"" + PELTON_SOURCE_DIR + "/share/studies/dam_break_pysph.py\" --tf 0.3 --out \"" +
+                           dir.string() + "\"");
+  ASSERT_EQ(r.code, 0) << r.out;
+  std::ifstream csv(dir / "pysph_front_a40.csv");
+  std::string line, last;
+  ASSERT_TRUE(std::getline(csv, line));
+  EXPECT_EQ(line.rfind("T,Z", 0), 0u) << line;
+  int rows = 0;
+  while (std::getline(csv, line)) last = line, ++rows;
+  EXPECT_GT(rows, 10);
+  // The front has started to move (Z = 1.025 at T = 0: PySPH's column starts dx from its wall).
+  const Real T = std::stod(last.substr(0, last.find(','))), Z = std::stod(last.substr(last.find(',') + 1));
+  EXPECT_NEAR(T, 0.3, 0.02);
+  EXPECT_GT(Z, 1.03);
+  EXPECT_LT(Z, 1.2);
+  EXPECT_NE(pelton::test::slurp(dir / "pysph_front_a40.json").find("\"status\": \"ok\""), std::string::npos);
 }
 
 }  // namespace

@@ -107,9 +107,15 @@ struct CutResult {
 
 /// Cuts n particles (positions x: n * D, volumes w) by every cell of every bin set.
 /// The cell sets must not overlap each other (the coupling manager refuses such layouts).
+/// `fluid_box`, when given, bounds where fluid can be (the global box, unbounded along
+/// periodic axes): the part of a particle's box beyond it (past a wall) counts as covered
+/// too, when the particle touches a mesh, since the mesh's fluid continues there as the
+/// mirror image of its cells (docs/theory.md §7.2). Without it a particle of a block that
+/// meets a wall keeps that part as an uncovered remainder, with its barycentre beyond the
+/// wall.
 template <int D>
 CutResult cut_particles(std::size_t n, const Real* x, const Real* w,
-                        const std::vector<const CellBins<D>*>& meshes) {
+                        const std::vector<const CellBins<D>*>& meshes, const AaBox<D>* fluid_box = nullptr) {
   CutResult r;
   r.w_bar.resize(n);
   r.x_bar.resize(n * D);
@@ -127,6 +133,16 @@ CutResult cut_particles(std::size_t n, const Real* x, const Real* w,
         moment += v * (c - xi);
       });
     r.covered_volume[i] = vol;
+    if (fluid_box && vol > 0) {
+      // The box beyond a wall: its measure and first moment (the whole box has none about x_i).
+      Vec<D> c;
+      const Real whole = intersection<D>(box, box);
+      const Real inside = intersection<D>(box, *fluid_box, &c);
+      if (inside < whole) {
+        vol += whole - inside;
+        if (inside > 0) moment -= inside * (c - xi);
+      }
+    }
     // w_bar (paper eq. 8) and x_bar (paper eq. 9): docs/theory.md §7.2.
     Real wb = std::max<Real>(0, w[i] - vol);
     Vec<D> xb = xi;
