@@ -237,6 +237,56 @@ TEST(FreeSurface, CoupledTankStaysAtRestAndItsPressureIsContinuousAcrossTheBlock
   EXPECT_LT(std::abs(r.mass_drift), 5e-5);
 }
 
+TEST(FreeSurface, ThreeDimensionalTankStaysNearRestWithItsMassExact) {
+  // A 1 x 0.5 x 1.2 m tank filled to 1 m, 20 x 10 x 20 particles (dx = 0.05 m), walls on
+  // every face, g along -z, default kernel (h = 1.97 dx). Measured after 0.3 s: |v| Linf
+  // 4.3e-3 m/s (1.4e-3 sqrt(gH): four times coarser than the 2D tank), the mid-depth probe
+  // within 0.6 % of the column (an acoustic oscillation about it), mass drift 2e-14.
+  const std::string text = R"([run]
+dimension = 3
+end_time = 0.3
+cfl = 0.5
+integrator = "ssp-rk2"
+[fluid]
+c0 = 20.0
+gravity = [0.0, 0.0, -9.81]
+[geometry]
+lower = [0.0, 0.0, 0.0]
+upper = [1.0, 0.5, 1.2]
+[boundary]
+xmin = "wall"
+xmax = "wall"
+ymin = "wall"
+ymax = "wall"
+zmin = "wall"
+zmax = "wall"
+[initial]
+type = "hydrostatic"
+surface = 1.0
+[domains.water]
+solver = "sph-ale"
+particles = 20
+[[domains.water.fluid]]
+lower = [0.0, 0.0, 0.0]
+upper = [1.0, 0.5, 1.0]
+[output]
+probe_every = 0.05
+[[output.probes]]
+name = "p_mid"
+at = [0.525, 0.275, 0.525]
+)";
+  pelton::RunResult r;
+  const auto dir = run_into("tank3d", text, {}, r);
+  ASSERT_EQ(r.exit_code, 0);
+  ASSERT_TRUE(r.err_velocity);
+  EXPECT_EQ(r.points, 20u * 10u * 20u);
+  const Probes p = read_probes(dir / "probes.csv");
+  for (std::size_t i = 0; i < p.rows.size(); ++i)
+    EXPECT_NEAR(p.at(i, "p_mid"), tait_column_pressure(0.475), 8e-3 * tait_column_pressure(0.475)) << i;
+  EXPECT_LT(r.err_velocity->Linf, 2e-3 * std::sqrt(9.81));
+  EXPECT_LT(std::abs(r.mass_drift), 1e-13);
+}
+
 TEST(DamBreak, CoarseRunKeepsMassExactEveryParticleInTheTankAndTheFrontBetweenMeasurementAndRitter) {
   // a/dx = 20 (particles = 80), to T = t sqrt(2 g / a) = 3.5: through the impact on the
   // right wall. check() fails the run if a particle leaves the tank.
