@@ -201,7 +201,7 @@ bool pelton_output_pattern(const std::string& name) {
 }  // namespace
 
 const std::vector<std::string>& run_output_names() {
-  static const std::vector<std::string> names{"final.csv", "summary.json", "failed_state.csv"};
+  static const std::vector<std::string> names{"final.csv", "summary.json", "failed_state.csv", "probes.csv"};
   return names;
 }
 

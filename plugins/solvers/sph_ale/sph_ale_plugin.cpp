@@ -51,7 +51,8 @@ pelton::Schema sph_schema() {
            "[[domains.NAME.fluid]] tables or an inline array). Particles are placed on the lattice "
            "of the whole box (see particles) at the points inside a block; the rest of the box is "
            "empty, and fluid next to empty space has a free surface (p = 0 beyond it). Absent: the "
-           "whole box is fluid");
+           "whole box is fluid; an empty list is an error")
+      .length(1, 100000);
   s.boolean("renormalise",
             "renormalised kernel gradients (L_i = [sum_j w_j gradW_ij (x) (x_j - x_i)]^-1): exact "
             "gradients of linear fields, removes the kernel-moment error M1 != 1; fluxes use the "
