@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <array>
 #include <cerrno>
 #include <charconv>
 #include <cmath>
@@ -16,6 +17,7 @@
 #include <set>
 #include <stdexcept>
 
+#include "pelton/boundary.hpp"
 #include "pelton/kernel.hpp"
 #include "pelton/output.hpp"
 
@@ -124,8 +126,23 @@ void check_probes(const Params& output, int dim, const Box& box, std::vector<Dia
   }
 }
 
-std::vector<Real> evaluate_probes(const std::vector<ProbeSpec>& probes, int dim, const Tait& eos,
+namespace {
+
+/// docs/theory.md §2.8, eq. 2.8a: the density of a wall image, the parent's Tait column
+/// continued by g . (x_image - x_parent) = g_dx (the solver's own image state).
+Real image_density(const Tait& eos, Real rho, Real g_dx) {
+  if (g_dx == 0) return rho;
+  const Real e = eos.gamma - 1.0;
+  const Real q = Tait::power(rho / eos.rho0, e) + e * g_dx / (eos.c0 * eos.c0);
+  return q > 0 ? eos.rho0 * std::pow(q, 1.0 / e) : 0.0;
+}
+
+}  // namespace
+
+std::vector<Real> evaluate_probes(const std::vector<ProbeSpec>& probes, const Context& ctx,
                                   const std::vector<Domain*>& domains) {
+  const int dim = ctx.dim;
+  const Tait& eos = ctx.eos;
   const Real nan = std::numeric_limits<Real>::quiet_NaN();
   const auto D = static_cast<std::size_t>(dim);
   std::vector<Real> out(probes.size(), nan);
@@ -134,8 +151,8 @@ std::vector<Real> evaluate_probes(const std::vector<ProbeSpec>& probes, int dim,
   std::vector<char> in_cell(probes.size(), 0);
   std::vector<Real> r, wk;
   std::vector<std::size_t> idx;
-  for (Domain* d : domains) {
-    if (MeshCoupling* m = d->mesh_coupling()) {
+  for (Domain* dom : domains) {
+    if (MeshCoupling* m = dom->mesh_coupling()) {
       const auto lo = m->lower_faces(), hi = m->upper_faces(), rho = m->densities(), v = m->velocities();
       const Box region = m->region();
       for (std::size_t k = 0; k < probes.size(); ++k) {
@@ -156,8 +173,8 @@ std::vector<Real> evaluate_probes(const std::vector<ProbeSpec>& probes, int dim,
       }
     }
   }
-  for (Domain* d : domains) {
-    ParticleCoupling* pc = d->particle_coupling();
+  for (Domain* dom : domains) {
+    ParticleCoupling* pc = dom->particle_coupling();
     if (!pc) continue;
     const std::size_t n = pc->count();
     const auto x = pc->positions(), vol = pc->volumes(), h = pc->smoothing_lengths(), rho = pc->densities(),
@@ -173,28 +190,69 @@ std::vector<Real> evaluate_probes(const std::vector<ProbeSpec>& probes, int dim,
         continue;
       }
       if (in_cell[k]) continue;
-      // The particles whose support reaches the point, then their kernel weights.
-      r.clear();
-      idx.clear();
-      for (std::size_t i = 0; i < n; ++i) {
-        Real r2 = 0;
-        for (std::size_t e = 0; e < D; ++e) {
-          const Real dx = x[i * D + e] - s.at[e];
-          r2 += dx * dx;
-        }
-        const Real reach = kernel.support() * h[i];
-        if (r2 < reach * reach) {
-          r.push_back(std::sqrt(r2));
-          idx.push_back(i);
-        }
+      // The mirror sets the point sees: the particles themselves (mask 0), and their images
+      // across every wall within the largest support of the point and across pairs of them
+      // (edges, corners): mask bit d set = reflected across the wall `face[d]` of axis d.
+      Real hmax = 0;
+      for (std::size_t i = 0; i < n; ++i) hmax = std::max(hmax, h[i]);
+      const Real far = kernel.support() * hmax;
+      std::array<int, 3> face{-1, -1, -1};
+      for (int d = 0; d < dim; ++d) {
+        const auto a = static_cast<std::size_t>(d);
+        if (ctx.boundaries[2 * a].type == BoundaryType::wall && s.at[a] - ctx.bounds.lower[a] < far) face[a] = 2 * d;
+        else if (ctx.boundaries[2 * a + 1].type == BoundaryType::wall && ctx.bounds.upper[a] - s.at[a] < far)
+          face[a] = 2 * d + 1;
       }
-      wk.resize(r.size());
-      for (std::size_t a = 0; a < r.size(); ++a) wk[a] = kernel.value(dim, h[idx[a]], r[a]);
-      for (std::size_t a = 0; a < r.size(); ++a) {
-        const std::size_t i = idx[a];
-        const Real wt = vol[i] * wk[a];
-        num[k] += wt * quantity(s.quantity, eos, rho[i], &v[i * D], dim);
-        den[k] += wt;
+      for (unsigned mask = 0; mask < (1u << dim); ++mask) {
+        bool usable = true;
+        for (int d = 0; d < dim; ++d)
+          if ((mask & (1u << d)) && face[static_cast<std::size_t>(d)] < 0) usable = false;
+        if (!usable) continue;
+        // The particles whose support reaches the point (as images: mirrored), then their
+        // kernel weights.
+        r.clear();
+        idx.clear();
+        for (std::size_t i = 0; i < n; ++i) {
+          Real r2 = 0;
+          for (std::size_t e = 0; e < D; ++e) {
+            Real xe = x[i * D + e];
+            if (mask & (1u << e)) {
+              const int f = face[e];
+              const Real plane = f % 2 ? ctx.bounds.upper[e] : ctx.bounds.lower[e];
+              xe = 2.0 * plane - xe;
+            }
+            Real dx = xe - s.at[e];
+            if (ctx.boundaries[2 * e].type == BoundaryType::periodic) {  // nearest image
+              const Real len = ctx.bounds.upper[e] - ctx.bounds.lower[e];
+              dx -= len * std::round(dx / len);
+            }
+            r2 += dx * dx;
+          }
+          const Real reach = kernel.support() * h[i];
+          if (r2 < reach * reach) {
+            r.push_back(std::sqrt(r2));
+            idx.push_back(i);
+          }
+        }
+        wk.resize(r.size());
+        for (std::size_t a = 0; a < r.size(); ++a) wk[a] = kernel.value(dim, h[idx[a]], r[a]);
+        for (std::size_t a = 0; a < r.size(); ++a) {
+          const std::size_t i = idx[a];
+          const Real wt = vol[i] * wk[a];
+          Real rho_i = rho[i];
+          std::array<Real, 3> vi{0, 0, 0};
+          Real g_dx = 0;
+          for (std::size_t e = 0; e < D; ++e) {
+            vi[e] = v[i * D + e];
+            if (!(mask & (1u << e))) continue;
+            const Real plane = face[e] % 2 ? ctx.bounds.upper[e] : ctx.bounds.lower[e];
+            vi[e] = -vi[e];
+            g_dx += ctx.gravity[e] * 2.0 * (plane - x[i * D + e]);
+          }
+          if (mask) rho_i = image_density(eos, rho_i, g_dx);
+          num[k] += wt * quantity(s.quantity, eos, rho_i, vi.data(), dim);
+          den[k] += wt;
+        }
       }
     }
   }

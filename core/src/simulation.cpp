@@ -545,7 +545,7 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
     const auto file = opt.output_dir / probe_file_name;
     std::error_code ec;
     std::string text = std::filesystem::exists(file, ec) ? std::string() : probe_header(probes);
-    text += probe_row(t, evaluate_probes(probes, ctx_.dim, ctx_.eos, ptrs));
+    text += probe_row(t, evaluate_probes(probes, ctx_, ptrs));
     append_to_file(file, text);
   };
 

@@ -178,6 +178,40 @@ TEST(FreeSurface, WallImagesHoldTheRestingColumnInItsFirstStep) {
   EXPECT_LT(worst_inside, 0.05 * 9.81);
 }
 
+TEST(FreeSurface, WallProbesReadTheWallPressureThroughTheImages) {
+  // Probes on the floor, on a side wall and in the corner of the resting tank see the
+  // particles' wall images (the column continued, eq. 2.8a) besides the particles: the
+  // Shepard average is then the column's pressure at the wall itself (to 1e-4), where the
+  // particles alone would give that of the fluid about half a support above (3 % low).
+  pelton::RunResult r;
+  const auto dir = run_into("wallprobes", pelton::test::read_scene("hydrostatic_tank_2d.toml"),
+                            {{"run.end_time", "0.001"},
+                             {"output.probes", "[{name=\"floor\",at=[0.5,0.0]},{name=\"side\",at=[0.0,0.5]},"
+                                               "{name=\"corner\",at=[1.0,0.0]}]"}},
+                            r);
+  ASSERT_EQ(r.exit_code, 0);
+  const Probes p = read_probes(dir / "probes.csv");
+  EXPECT_NEAR(p.at(0, "floor"), tait_column_pressure(1.0), 1e-4 * tait_column_pressure(1.0));
+  EXPECT_NEAR(p.at(0, "side"), tait_column_pressure(0.5), 1e-4 * tait_column_pressure(0.5));
+  EXPECT_NEAR(p.at(0, "corner"), tait_column_pressure(1.0), 1e-4 * tait_column_pressure(1.0));
+}
+
+TEST(FreeSurface, ProbesOnAPeriodicFaceSeeTheParticlesAcrossIt) {
+  // The periodic simple wave at t = 0: rho = 1000 kg/m^3 at x = 0 = 1 (the wave's node).
+  // Probes at both ends of the period read the same Shepard average of both sides; the
+  // particles of one side alone would shift it by the wave's slope times half a support.
+  pelton::RunResult r;
+  const auto dir = run_into("periodic", pelton::test::read_scene("acoustic_wave_sph.toml"),
+                            {{"run.end_time", "1e-9"},
+                             {"output.probes", "[{name=\"left\",quantity=\"rho\",at=[0.0]},"
+                                               "{name=\"right\",quantity=\"rho\",at=[1.0]}]"}},
+                            r);
+  ASSERT_EQ(r.exit_code, 0);
+  const Probes p = read_probes(dir / "probes.csv");
+  EXPECT_NEAR(p.at(0, "left"), p.at(0, "right"), 1e-12 * 1000.0);
+  EXPECT_NEAR(p.at(0, "left"), 1000.0, 1e-5);
+}
+
 TEST(FreeSurface, ShippedTankStaysAtRestForOneSecond) {
   pelton::RunResult r;
   const auto dir = run_into("tank", pelton::test::read_scene("hydrostatic_tank_2d.toml"), {}, r);

@@ -8,8 +8,10 @@
 // contains it (the refined solution of a coupled scene); elsewhere the Shepard average of
 // the particles whose kernel support reaches it,
 //     f(x) = sum_j w_j W(|x - x_j|, h_j) f_j / sum_j w_j W(|x - x_j|, h_j),
-// over every particle domain at once; where no particle reaches (empty space above a free
-// surface) it is NaN ("nan" in the file). A front probe is the largest coordinate along its
+// over every particle domain at once, with the particles' images across walls near the
+// point (so that a probe on a wall reads the wall's pressure, not that of the fluid half a
+// support away); where no particle reaches (empty space above a free surface) it is NaN
+// ("nan" in the file). A front probe is the largest coordinate along its
 // axis of any particle (NaN without particles). Each is exact arithmetic over the points
 // in their order, so the values do not depend on the thread count.
 #include <array>
@@ -45,8 +47,12 @@ inline constexpr const char* probe_file_name = "probes.csv";
 /// and a front axis the scene has.
 void check_probes(const Params& output, int dim, const Box& box, std::vector<Diagnostic>& out);
 
-/// The probe values at the domains' current state, in the order of `probes`.
-[[nodiscard]] std::vector<Real> evaluate_probes(const std::vector<ProbeSpec>& probes, int dim, const Tait& eos,
+/// The probe values at the domains' current state, in the order of `probes`. `ctx` gives
+/// the dimension, the EOS, the box, its faces and gravity: the Shepard sums see the
+/// particles' mirror images across the walls within reach of the point (the solver's wall
+/// images, docs/theory.md §2.8: the column continued, eq. 2.8a, the normal velocity
+/// reversed) and the particles across periodic faces at their nearest image.
+[[nodiscard]] std::vector<Real> evaluate_probes(const std::vector<ProbeSpec>& probes, const Context& ctx,
                                                 const std::vector<Domain*>& domains);
 
 /// probes.csv's header line (with its newline): t, then the probe names (CSV-quoted).
