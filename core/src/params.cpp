@@ -287,6 +287,8 @@ std::string Params::type() const { return impl_->type; }
 std::vector<std::string> Params::keys() const { return impl_->keys; }
 std::string Params::path() const { return impl_->path; }
 
+bool Params::given(std::string_view key) const { return impl_->key_pos.contains(key); }
+
 SourcePos Params::pos(std::string_view key) const {
   if (!key.empty()) {
     const auto it = impl_->key_pos.find(key);

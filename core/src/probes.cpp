@@ -89,6 +89,10 @@ void check_probes(const Params& output, int dim, const Box& box, std::vector<Dia
     if (front) {
       if (p.has("at"))
         out.push_back(p.diag("at", fmt::format("{}.at is for point probes; a front probe has an axis", p.path())));
+      if (p.given("quantity"))
+        out.push_back(p.diag("quantity", fmt::format("{}.quantity is for point probes; a front probe measures the "
+                                                     "largest particle coordinate along its axis",
+                                                     p.path())));
       const int axis = axis_of(p.string("axis"));
       if (axis >= dim)
         out.push_back(p.diag("axis", fmt::format("{}.axis = \"{}\": the scene has no {} axis (run.dimension = {}); "
@@ -97,6 +101,10 @@ void check_probes(const Params& output, int dim, const Box& box, std::vector<Dia
                                                  dim == 1 ? "\"x\"" : dim == 2 ? "\"x\", \"y\"" : "\"x\", \"y\", \"z\"")));
       continue;
     }
+    if (p.given("axis"))
+      out.push_back(p.diag("axis", fmt::format("{}.axis is for front probes (type = \"front\"); a point probe has "
+                                               "a position, `at`",
+                                               p.path())));
     const ProbeSpec::Quantity q = quantity_of(p.string("quantity"));
     if ((q == ProbeSpec::Quantity::v && dim < 2) || (q == ProbeSpec::Quantity::w && dim < 3))
       out.push_back(p.diag("quantity", fmt::format("{}.quantity = \"{}\": that velocity component does not exist "

@@ -152,6 +152,18 @@ TEST(FluidBlocks, BadBlocksArePositionedErrors) {
       << m[0];
 }
 
+TEST(FluidBlocks, ProbeKeysOfTheOtherProbeTypeArePositionedErrors) {
+  // A point probe's `axis` and a front probe's `quantity` would be ignored: refused instead.
+  const std::string probes =
+      "\n[[output.probes]]\nname = \"a\"\nat = [0.5, 0.3]\naxis = \"y\"\n"
+      "\n[[output.probes]]\nname = \"f\"\ntype = \"front\"\nquantity = \"rho\"\n";
+  const auto e = pelton::test::diagnostics(box_scene("") + probes, registry(), "keys.toml");
+  ASSERT_EQ(e.size(), 2u);
+  EXPECT_NE(e[0].find("keys.toml:24:8: error: output.probes[0].axis is for front probes"), std::string::npos) << e[0];
+  EXPECT_NE(e[1].find("keys.toml:29:12: error: output.probes[1].quantity is for point probes"), std::string::npos)
+      << e[1];
+}
+
 TEST(FreeSurface, WallImagesHoldTheRestingColumnInItsFirstStep) {
   // The shipped tank at t = 0: the bottom row of particles (y = dx/2) has the whole column
   // above it. With images that continue the column (eq. 2.8a-b) the pressure term balances

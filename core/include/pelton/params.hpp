@@ -150,6 +150,8 @@ class Params {
   explicit Params(std::shared_ptr<const Impl> impl);
 
   [[nodiscard]] bool has(std::string_view key) const;
+  /// `key` was written in the scene (or set by an override), not filled in by its default.
+  [[nodiscard]] bool given(std::string_view key) const;
   [[nodiscard]] Real real(std::string_view key) const;  ///< integers are accepted too
   [[nodiscard]] std::int64_t integer(std::string_view key) const;
   [[nodiscard]] bool boolean(std::string_view key) const;
