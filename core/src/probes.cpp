@@ -188,6 +188,8 @@ std::vector<Real> evaluate_probes(const std::vector<ProbeSpec>& probes, const Co
     const auto x = pc->positions(), vol = pc->volumes(), h = pc->smoothing_lengths(), rho = pc->densities(),
                v = pc->velocities();
     const Kernel& kernel = pc->kernel();
+    Real hmax = 0;  // the largest support any point probe of this domain can see
+    for (std::size_t i = 0; i < n; ++i) hmax = std::max(hmax, h[i]);
     for (std::size_t k = 0; k < probes.size(); ++k) {
       const ProbeSpec& s = probes[k];
       if (s.kind == ProbeSpec::Kind::front) {
@@ -201,8 +203,6 @@ std::vector<Real> evaluate_probes(const std::vector<ProbeSpec>& probes, const Co
       // The mirror sets the point sees: the particles themselves (mask 0), and their images
       // across every wall within the largest support of the point and across pairs of them
       // (edges, corners): mask bit d set = reflected across the wall `face[d]` of axis d.
-      Real hmax = 0;
-      for (std::size_t i = 0; i < n; ++i) hmax = std::max(hmax, h[i]);
       const Real far = kernel.support() * hmax;
       std::array<int, 3> face{-1, -1, -1};
       for (int d = 0; d < dim; ++d) {

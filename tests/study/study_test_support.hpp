@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "pelton/output.hpp"
 #include "pelton/study.hpp"
 
 namespace pelton_test {
@@ -69,26 +70,8 @@ inline std::string all(const std::vector<Diagnostic>& diags) {
 }
 
 
-/// Minimal CSV reader (quoted fields with "" escapes, no newlines inside fields).
-inline std::vector<std::string> split_csv_line(const std::string& line) {
-  std::vector<std::string> out(1);
-  bool quoted = false;
-  for (std::size_t i = 0; i < line.size(); ++i) {
-    const char c = line[i];
-    if (quoted) {
-      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"') out.back() += '"', ++i;
-      else if (c == '"') quoted = false;
-      else out.back() += c;
-    } else if (c == '"') {
-      quoted = true;
-    } else if (c == ',') {
-      out.emplace_back();
-    } else {
-      out.back() += c;
-    }
-  }
-  return out;
-}
+/// One CSV line as Pelton writes it (pelton::csv_split: quoted fields with "" escapes).
+inline std::vector<std::string> split_csv_line(const std::string& line) { return pelton::csv_split(line); }
 
 using CsvRow = std::map<std::string, std::string>;
 
