@@ -1416,6 +1416,16 @@ class SceneBuilder {
       }
     }
 
+    // Obstacles of an sph-ale domain (docs/scenes.md "Obstacles") beside FV blocks: the
+    // cells in an overlap would need wall points of their own, which they do not have yet.
+    const bool meshes = std::any_of(costs.begin(), costs.end(), [](const DomainCost& c) { return !c.particles; });
+    for (const DomainCost& c : costs)
+      if (meshes && c.particles && c.p.has("obstacle") && !c.p.tables("obstacle").empty())
+        v_.error(c.p.pos("obstacle"),
+                 fmt::format("{}.obstacle: obstacles in a scene with FV blocks are not supported yet (cells in an "
+                             "overlap have no wall points); remove the obstacles or the FV domains",
+                             c.p.path()));
+
     // Time steps: the run loop's steps take the particle domains' dt when sub-cycling (the
     // FV domains then take their own sub-steps), else the smallest dt of all.
     const Real end = run_.real("end_time");

@@ -10,3 +10,5 @@ pelton_add_test(sph_plugin_tests SOURCES sph_plugin_test.cpp LABELS sph)
 pelton_add_test(parallel_tests SOURCES parallel_test.cpp LABELS sph fv)
 # Free surfaces: fluid blocks, walls under gravity, the shipped tanks and the dam break.
 pelton_add_test(sph_free_surface_tests SOURCES sph_free_surface_test.cpp LABELS sph)
+# Solid obstacles: wall points, tanks and a dam break with obstacles, bad obstacles.
+pelton_add_test(sph_obstacle_tests SOURCES sph_obstacle_test.cpp LABELS sph)

@@ -18,77 +18,16 @@
 #include "pelton/registry.hpp"
 #include "pelton/scene.hpp"
 #include "pelton/simulation.hpp"
+#include "free_surface_support.hpp"
 #include "run_command.hpp"
 #include "solver_test_support.hpp"
 #include "test_files.hpp"
 
 namespace {
 
+using namespace free_surface_test;
 using pelton::Real;
 using pelton_test::run_shell;
-
-const std::string kPython = "/usr/bin/python3";
-
-/// A Python module a script test needs (Debian package `package`): in CI (CI set) its absence
-/// fails the test, elsewhere it skips, saying why.
-#define REQUIRE_PYTHON_MODULE(module, package)                                                              \
-  do {                                                                                                    \
-    if (run_shell(kPython + " -c 'import " module "'").code != 0) {                                       \
-      const char* ci = std::getenv("CI");                                                                 \
-      const std::string why = "Python module " module " is missing; install Debian's " package            \
-                              " (.ci/install-deps does)";                                                 \
-      if (ci && *ci) FAIL() << why;                                                                       \
-      GTEST_SKIP() << why;                                                                                \
-    }                                                                                                     \
-  } while (false)
-
-pelton::Registry& registry() {
-  static pelton::Registry reg({PELTON_TEST_PLUGIN_DIR});
-  return reg;
-}
-
-/// probes.csv as columns by name.
-struct Probes {
-  std::vector<std::string> names;
-  std::vector<std::vector<Real>> rows;
-  [[nodiscard]] std::size_t col(const std::string& n) const {
-    const auto it = std::find(names.begin(), names.end(), n);
-    EXPECT_NE(it, names.end()) << n;
-    return static_cast<std::size_t>(it - names.begin());
-  }
-  [[nodiscard]] Real at(std::size_t row, const std::string& n) const { return rows[row][col(n)]; }
-};
-
-Probes read_probes(const std::filesystem::path& file) {
-  Probes p;
-  std::ifstream in(file);
-  std::string line;
-  EXPECT_TRUE(std::getline(in, line)) << file;
-  p.names = pelton::csv_split(line);
-  while (std::getline(in, line)) {
-    std::vector<Real> r;
-    for (const auto& f : pelton::csv_split(line)) r.push_back(f == "nan" ? std::nan("") : std::stod(f));
-    p.rows.push_back(r);
-  }
-  return p;
-}
-
-/// Runs `text` (with overrides) into a fresh folder; the folder.
-std::filesystem::path run_into(const std::string& tag, const std::string& text,
-                               const std::vector<pelton::Override>& sets, pelton::RunResult& out) {
-  const auto dir = pelton::test::temp_dir("free_surface", tag);
-  const auto scene = pelton::Scene::parse(text, tag + ".toml", sets, registry());
-  pelton::Simulation sim(scene, registry());
-  out = sim.run({.output_dir = dir, .progress = false, .write_files = true});
-  return dir;
-}
-
-/// The exact Tait column of the shipped tanks (docs/theory.md §9.8): p at depth H - y.
-Real tait_column_pressure(Real depth) {
-  const pelton::Tait eos{1000.0, 20.0, 7.0};
-  const Real q = 1.0 + (eos.gamma - 1.0) * 9.81 * depth / (eos.c0 * eos.c0);
-  return eos.pressure(eos.rho0 * std::pow(q, 1.0 / (eos.gamma - 1.0)));
-}
 
 std::string box_scene(const std::string& blocks, int particles = 20) {
   return "[run]\ndimension = 2\nend_time = 0.01\n\n[fluid]\nc0 = 20.0\ngravity = [0.0, -9.81]\n\n"
@@ -288,34 +227,7 @@ TEST(FreeSurface, ThreeDimensionalTankStaysNearRestWithItsMassExact) {
   // every face, g along -z, default kernel (h = 1.97 dx). Measured after 0.3 s: |v| Linf
   // 4.3e-3 m/s (1.4e-3 sqrt(gH): four times coarser than the 2D tank), the mid-depth probe
   // within 0.6 % of the column (an acoustic oscillation about it), mass drift 2e-14.
-  const std::string text = R"([run]
-dimension = 3
-end_time = 0.3
-cfl = 0.5
-integrator = "ssp-rk2"
-[fluid]
-c0 = 20.0
-gravity = [0.0, 0.0, -9.81]
-[geometry]
-lower = [0.0, 0.0, 0.0]
-upper = [1.0, 0.5, 1.2]
-[boundary]
-xmin = "wall"
-xmax = "wall"
-ymin = "wall"
-ymax = "wall"
-zmin = "wall"
-zmax = "wall"
-[initial]
-type = "hydrostatic"
-surface = 1.0
-[domains.water]
-solver = "sph-ale"
-particles = 20
-[[domains.water.fluid]]
-lower = [0.0, 0.0, 0.0]
-upper = [1.0, 0.5, 1.0]
-[output]
+  const std::string text = tank_3d_scene("0.3") + R"([output]
 probe_every = 0.05
 [[output.probes]]
 name = "p_mid"

@@ -306,6 +306,27 @@ inline void mirror_renormalisation(int d, const Real* l_p, Real* l_g) {
   mat<D>(l_g) = l;
 }
 
+// ---- §2.9 wall points of obstacles -----------------------------------------------------------
+
+/// docs/theory.md §2.9 (eq. 2.9a): what fluid particle i, at kernel weight W from wall point
+/// s, adds to the wall point's Shepard sums: W, and W times i's Tait column continued to s
+/// (eq. 2.8a with the separation g . (x_s - x_i)).
+struct WallSums {
+  Real w = 0, rho = 0;
+};
+inline void add_to_wall_sums(WallSums& s, Real w, const Tait& eos, Real rho_i, Real g_dx) {
+  s.w += w;
+  s.rho += w * hydrostatic_image_density(eos, rho_i, g_dx);
+}
+
+/// docs/theory.md §2.9 (eq. 2.9b): the wall point's velocity (or v0) from the Shepard mean
+/// vbar of the fluid around it, mirrored across the surface of normal n: free slip, no
+/// normal flow through the wall.
+template <int D>
+inline V<D> mirrored_velocity(const V<D>& vbar, const V<D>& n) {
+  return vbar - 2.0 * vbar.dot(n) * n;
+}
+
 // ---- §6.2 time step ------------------------------------------------------------------------------
 
 /// docs/theory.md §6.2: the signal speed of a particle relative to its own motion,

@@ -20,6 +20,62 @@ namespace pelton::sph {
 
 enum class Transport { lagrangian, eulerian, prescribed };
 
+/// A solid obstacle inside the box (docs/theory.md §2.9): a block, or a cylinder (a disc in
+/// 2D; in 3D parallel to one axis, across the whole box). Lattice points inside it are not
+/// fluid; those within a kernel support of its surface become wall points.
+struct Obstacle {
+  enum class Shape { block, cylinder };
+  Shape shape = Shape::block;
+  Box block;                            ///< block: lower, upper
+  std::array<Real, 3> center{0, 0, 0};  ///< cylinder: a point on its axis
+  Real radius = 0;                      ///< cylinder
+  int axis = 2;                         ///< cylinder in 3D: the axis it is parallel to
+
+  /// x lies inside (or on) the obstacle.
+  [[nodiscard]] bool contains(const Real* x, int dim) const { return depth(x, dim) >= 0; }
+
+  /// Distance from x to the surface, positive inside, negative outside (for a block the
+  /// outside value is only a lower bound's sign: -(distance along the farthest axis)).
+  [[nodiscard]] Real depth(const Real* x, int dim) const {
+    if (shape == Shape::cylinder) return radius - std::sqrt(radial2(x, dim));
+    Real dmin = std::numeric_limits<Real>::infinity();
+    for (int d = 0; d < dim; ++d) dmin = std::min({dmin, x[d] - block.lower[d], block.upper[d] - x[d]});
+    return dmin;
+  }
+
+  /// The unit normal of the surface point nearest to x (a point inside): for a block the
+  /// normal of its nearest face (the first of equally near ones), for a cylinder the radial
+  /// direction (any unit vector on the axis itself). Its sign does not matter: it is used
+  /// to mirror velocities.
+  void normal(const Real* x, int dim, Real* n) const {
+    for (int d = 0; d < dim; ++d) n[d] = 0;
+    if (shape == Shape::cylinder) {
+      const Real r = std::sqrt(radial2(x, dim));
+      for (int d = 0; d < dim; ++d)
+        if (dim < 3 || d != axis) n[d] = r > 0 ? (x[d] - center[d]) / r : 0;
+      if (!(r > 0)) n[0] = 1;
+      return;
+    }
+    Real dmin = std::numeric_limits<Real>::infinity();
+    int best = 0;
+    for (int d = 0; d < dim; ++d)
+      for (Real e : {x[d] - block.lower[d], block.upper[d] - x[d]})
+        if (e < dmin) dmin = e, best = d;
+    n[best] = 1;
+  }
+
+ private:
+  [[nodiscard]] Real radial2(const Real* x, int dim) const {
+    Real r2 = 0;
+    for (int d = 0; d < dim; ++d) {
+      if (dim == 3 && d == axis) continue;
+      const Real e = x[d] - center[d];
+      r2 += e * e;
+    }
+    return r2;
+  }
+};
+
 struct Settings {
   Index particles = 100;  ///< along x; other axes get the same spacing (rounded to fit)
   Transport transport = Transport::lagrangian;
@@ -33,6 +89,8 @@ struct Settings {
   /// Where the fluid is at the start (`fluid` regions, their union): the lattice points
   /// inside one of them get a particle, the rest of the box is empty. Empty: the whole box.
   std::vector<Box> fluid;
+  /// Solid obstacles (docs/theory.md §2.9): not fluid, walls for the particles around.
+  std::vector<Obstacle> obstacles;
 };
 
 /// Initial particle lattice: `particles` along x (spacing dx = Lx / particles); along the
@@ -57,6 +115,13 @@ inline bool in_fluid(const std::vector<Box>& fluid, const Real* x, int dim) {
   for (const Box& r : fluid)
     if (r.contains(x, dim)) return true;
   return false;
+}
+
+/// The obstacle holding x (its index), or -1.
+inline int obstacle_at(const std::vector<Obstacle>& obstacles, const Real* x, int dim) {
+  for (std::size_t k = 0; k < obstacles.size(); ++k)
+    if (obstacles[k].contains(x, dim)) return static_cast<int>(k);
+  return -1;
 }
 
 inline Lattice make_lattice(int dim, const Box& b, Index particles) {

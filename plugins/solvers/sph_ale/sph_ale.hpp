@@ -119,17 +119,23 @@ class SphAle final : public Domain, public ParticleCoupling {
       return x;
     };
     std::vector<std::size_t> fluid_points;
-    if (!s.fluid.empty()) {
-      for (std::size_t q = 0; q < lattice_points; ++q)
-        if (in_fluid(s.fluid, lattice_point(q).data(), D)) fluid_points.push_back(q);
-      if (fluid_points.empty()) throw std::invalid_argument("sph-ale: the fluid regions hold no lattice point");
+    const bool all_fluid = s.fluid.empty() && s.obstacles.empty();
+    if (!all_fluid) {
+      for (std::size_t q = 0; q < lattice_points; ++q) {
+        const std::array<Real, 3> x = lattice_point(q);
+        if (in_fluid(s.fluid, x.data(), D) && obstacle_at(s.obstacles, x.data(), D) < 0) fluid_points.push_back(q);
+      }
+      if (fluid_points.empty())
+        throw std::invalid_argument(s.obstacles.empty() ? "sph-ale: the fluid regions hold no lattice point"
+                                                        : "sph-ale: every fluid lattice point lies inside an obstacle");
     }
-    n_ = s.fluid.empty() ? lattice_points : fluid_points.size();
+    make_wall_points(lat, lattice_points, lattice_point, w0);
+    n_ = all_fluid ? lattice_points : fluid_points.size();
     pts_.owned = n_;
     pts_.number(comm_->first_global_id(n_));
     state_.assign(n_ * (2 * D + 2), 0.0);
     for (std::size_t p = 0; p < n_; ++p) {
-      const std::array<Real, 3> x = lattice_point(s.fluid.empty() ? p : fluid_points[p]);
+      const std::array<Real, 3> x = lattice_point(all_fluid ? p : fluid_points[p]);
       std::array<Real, 3> v{0, 0, 0};
       Real rho = 0;
       ctx.initial(x.data(), rho, v.data());
@@ -162,6 +168,7 @@ class SphAle final : public Domain, public ParticleCoupling {
     pts_.exchange(*comm_, pts_.rho, 1);  // remote halo (none in a serial run)
     pts_.exchange(*comm_, pts_.v, D);
     pts_.exchange(*comm_, pts_.v0, D);
+    wall_states();  // before the images: some mirror wall points
     ghost_states(t);
     if (set_.limiter != Limiter::none) gradients();
     if (grad_scatter_.stopped() || stop_requested()) return failure(0, "stopped at a stop request");
@@ -291,6 +298,11 @@ class SphAle final : public Domain, public ParticleCoupling {
           return failure(i, std::string("particle left the box through the ") + "xyz"[d] +
                                 (x < bounds_.lower[d] ? "min" : "max") + " face");
       }
+      for (std::size_t k = 0; k < obstacles_.size(); ++k)
+        // The lattice resolves a surface to dx/2 (a curved one has notches that deep between
+        // its wall points): a particle more than dx inside has gone through.
+        if (obstacles_[k].depth(&state_[i * D], D) > spacing_)
+          return failure(i, "particle entered obstacle " + std::to_string(k) + " (more than dx inside it)");
       if (!(state_[ow() + i] > 0)) return failure(i, "non-positive volume");
       const Real rho = state_[om() + i] / state_[ow() + i];
       if (!(rho > 0)) return failure(i, "non-positive density");
@@ -320,6 +332,10 @@ class SphAle final : public Domain, public ParticleCoupling {
     const std::size_t ne = o.cells.size();
     if (o.cells.x.size() != ne * D || o.cells.rho.size() != ne || o.cells.v.size() != ne * D)
       throw std::invalid_argument("sph-ale: overlap cell arrays have inconsistent sizes");
+    if (!obstacles_.empty() && (!o.w_bar.empty() || ne > 0))
+      throw std::invalid_argument(
+          "sph-ale: a domain with obstacles cannot be coupled with FV blocks yet (the cells would need wall "
+          "points too); remove the obstacles or the coupling");
     overlap_ = std::move(o);
     overlap_active_ = !overlap_.w_bar.empty() || ne > 0;
     if (overlap_active_ || geometry_overlap_) geometry_dirty_ = true;
@@ -344,7 +360,11 @@ class SphAle final : public Domain, public ParticleCoupling {
     std::vector<MemoryUse> out = {
         {"state (x, w, m, m v) and smoothing lengths", capacity_bytes(state_, h_all_), "always"},
         {"points: positions, volumes, rho, v, v0 (particles, ghosts, cells), global ids", pts_.bytes(), "always"},
-        {"wall/periodic ghosts", images_.bytes(), "boundary faces within a kernel support"},
+        {"wall/periodic ghosts", images_.bytes() + capacity_bytes(image_massless_), "boundary faces within a kernel support"},
+        {"obstacle wall points: positions, normals, pairs, Shepard sums",
+         capacity_bytes(wall_x_, wall_n_, wall_r_, wall_kernel_, wall_v_) +
+             wall_pairs_.capacity() * sizeof(std::uint32_t) + wall_sums_.capacity() * sizeof(physics::WallSums),
+         obstacles_.empty() ? "not allocated: no obstacles" : std::to_string(pts_.walls) + " wall points"},
         {"Verlet candidates (i, j) and their reference positions", verlet_.bytes(),
          "skin = " + short_number(set_.skin) + " (reused until a particle moves skin R / 2)"},
         {"pairs (i, j, normal, r), kernel gradients, pair index, particle slices, shared-particle marks",
@@ -581,6 +601,109 @@ class SphAle final : public Domain, public ParticleCoupling {
     }
   }
 
+  // ---- obstacles: wall points (docs/theory.md §2.9) ----------------------------------------
+  /// The wall points: the lattice points inside an obstacle and within the neighbour reach
+  /// of its surface (deeper ones are nobody's neighbours), with the normal of the nearest
+  /// surface point of the obstacle they lie deepest in, and the lattice volume w0. Fixed for
+  /// the run: nothing of them is checkpointed.
+  template <class LatticePoint>
+  void make_wall_points(const Lattice& lat, std::size_t lattice_points, const LatticePoint& lattice_point, Real w0) {
+    obstacles_ = set_.obstacles;
+    spacing_ = lat.spacing[0];
+    if (obstacles_.empty()) return;
+    const Real reach = verlet_.reach();
+    for (std::size_t q = 0; q < lattice_points; ++q) {
+      const std::array<Real, 3> x = lattice_point(q);
+      Real deepest = -std::numeric_limits<Real>::infinity();
+      std::size_t which = 0;
+      for (std::size_t k = 0; k < obstacles_.size(); ++k) {
+        const Real depth = obstacles_[k].depth(x.data(), D);
+        if (depth > deepest) deepest = depth, which = k;
+      }
+      if (!(deepest >= 0 && deepest < reach)) continue;
+      std::array<Real, 3> nrm{0, 0, 0};
+      obstacles_[which].normal(x.data(), D, nrm.data());
+      for (int d = 0; d < D; ++d) {
+        wall_x_.push_back(x[static_cast<std::size_t>(d)]);
+        wall_n_.push_back(nrm[static_cast<std::size_t>(d)]);
+      }
+    }
+    wall_w0_ = w0;
+    pts_.walls = wall_x_.size() / D;
+  }
+
+  /// docs/theory.md §2.9 (eqs 2.9a-b): the wall points' states, from the fluid particles
+  /// around each: the Shepard mean of their Tait columns continued to it, and their mean
+  /// velocity and v0 mirrored across the surface. Summed serially in pair-list order (the
+  /// same bits for any thread count); a wall point no particle reaches keeps rho0 at rest
+  /// (no particle sees it either).
+  void wall_states() {
+    const std::size_t nw = pts_.walls;
+    if (nw == 0) return;
+    const std::size_t w0 = pts_.walls_begin();
+    wall_sums_.assign(nw, physics::WallSums{});
+    wall_v_.assign(nw * D * 2, 0.0);  // per wall point: sum W v, then sum W v0
+    const Real* x = pts_.x.data();
+    const Real* rho = pts_.rho.data();
+    const Real* v = pts_.v.data();
+    const Real* v0 = pts_.v0.data();
+    for (std::size_t a = 0; a < wall_pairs_.size(); ++a) {
+      const std::size_t k = wall_pairs_[a];
+      const std::size_t i = pairs_.i[k], q = pairs_.j[k] - w0;
+      const Real wk = wall_kernel_[a];
+      Real g_dx = 0;
+      for (int d = 0; d < D; ++d) g_dx += gravity_[d] * (x[(w0 + q) * D + d] - x[i * D + d]);
+      physics::add_to_wall_sums(wall_sums_[q], wk, eos_, rho[i], g_dx);
+      for (int d = 0; d < D; ++d) {
+        wall_v_[q * 2 * D + d] += wk * v[i * D + d];
+        wall_v_[q * 2 * D + D + d] += wk * v0[i * D + d];
+      }
+    }
+    for (std::size_t q = 0; q < nw; ++q) {
+      const std::size_t p = w0 + q;
+      const physics::WallSums& ws = wall_sums_[q];
+      const Eigen::Map<const V> nrm(&wall_n_[q * D]);
+      if (ws.w > 0) {
+        pts_.rho[p] = ws.rho / ws.w;
+        vec_at(pts_.v, p) = physics::mirrored_velocity<D>(Eigen::Map<const V>(&wall_v_[q * 2 * D]) / ws.w, nrm);
+        vec_at(pts_.v0, p) = physics::mirrored_velocity<D>(Eigen::Map<const V>(&wall_v_[q * 2 * D + D]) / ws.w, nrm);
+      } else {
+        pts_.rho[p] = eos_.rho0;
+        vec_at(pts_.v, p).setZero();
+        vec_at(pts_.v0, p).setZero();
+      }
+    }
+  }
+
+  /// Which images carry no mass (docs/theory.md §2.8-2.9): those across a wall face, and
+  /// every image whose chain of parents starts at a wall point (an obstacle's image
+  /// beyond a box face is solid too, whatever that face is).
+  void mark_massless_images() {
+    const auto& ims = images_.images();
+    image_massless_.assign(ims.size(), 0);
+    std::vector<char> of_wall(ims.size(), 0);
+    const std::size_t ib = pts_.images_begin();
+    for (std::size_t g = 0; g < ims.size(); ++g) {
+      const std::size_t p = ims[g].parent;
+      of_wall[g] = pts_.is_wall(p) || (p >= ib && of_wall[p - ib]);
+      image_massless_[g] = of_wall[g] || wall_[static_cast<std::size_t>(ims[g].face)];
+    }
+  }
+
+  /// The pairs with a wall point and their kernel values W (for wall_states()).
+  void find_wall_pairs() {
+    wall_pairs_.clear();
+    if (pts_.walls == 0) return;
+    wall_r_.clear();
+    for (std::size_t k = 0; k < pairs_.size(); ++k)
+      if (pts_.is_wall(pairs_.j[k])) {
+        wall_pairs_.push_back(static_cast<std::uint32_t>(k));
+        wall_r_.push_back(pairs_.r[k]);
+      }
+    wall_kernel_.resize(wall_r_.size());
+    if (!wall_r_.empty()) kernel_->evaluate(D, h_, wall_r_.size(), wall_r_.data(), wall_kernel_.data(), nullptr);
+  }
+
   // ---- geometry: points, images, pairs, kernel gradients --------------------------------
   /// The points (particles at their effective x, w: x_bar, w_bar when an overlap is set;
   /// their images; the external points), the pair list and its kernel gradients. The
@@ -609,12 +732,16 @@ class SphAle final : public Domain, public ParticleCoupling {
     pvol.resize(pts_.images_begin());
     pts_.exchange(*comm_, px, D);
     pts_.exchange(*comm_, pvol, 1);
+    // The obstacles' wall points (fixed) before the images, which mirror them too.
+    std::copy(wall_x_.begin(), wall_x_.end(), px.begin() + static_cast<std::ptrdiff_t>(pts_.walls_begin() * D));
+    std::fill(pvol.begin() + static_cast<std::ptrdiff_t>(pts_.walls_begin()), pvol.end(), wall_w0_);
     // Coupled geometry (x_bar, cells) changes every stage: no reuse.
     const bool rebuild = !verlet_.valid() || overlap_active_ || geometry_overlap_ ||
                          verlet_.moved_beyond_skin(px.data(), n_, parallel_min);
     if (rebuild) {
       pts_.external = 0;
       images_.make(pts_, verlet_.reach());
+      mark_massless_images();
       pts_.external = overlap_active_ ? overlap_.cells.size() : 0;
       for (std::size_t l = 0; l < pts_.external; ++l) {
         for (int d = 0; d < D; ++d) px.push_back(overlap_.cells.x[l * D + d]);
@@ -646,6 +773,7 @@ class SphAle final : public Domain, public ParticleCoupling {
     }
     if (rebuild) verlet_.search(px.data(), np, n_, !overlap_active_);
     verlet_.filter(px.data(), pairs_, parallel_min);
+    find_wall_pairs();
 
     const std::size_t npair = pairs_.size();
     grow(g_, npair);
@@ -753,6 +881,7 @@ class SphAle final : public Domain, public ParticleCoupling {
       physics::mat<D>(&lmat_[i * D * D]) = physics::renormalisation_matrix<D>(a);
     });
     pts_.exchange(*comm_, lmat_, D * D);  // remote halo
+    for (std::size_t q = 0; q < pts_.walls; ++q) physics::mat<D>(&lmat_[(pts_.walls_begin() + q) * D * D]).setIdentity();
     for (std::size_t g = 0; g < images_.size(); ++g) {
       const auto& im = images_.images()[g];
       physics::mirror_renormalisation<D>(im.face / 2, &lmat_[im.parent * D * D],
@@ -863,6 +992,12 @@ class SphAle final : public Domain, public ParticleCoupling {
     }
     pts_.exchange(*comm_, grho_, D);  // remote halo
     pts_.exchange(*comm_, gvel_, D * D);
+    // Wall points (§2.9): the column's gradient (zero without gravity), a uniform velocity.
+    for (std::size_t q = 0; q < pts_.walls; ++q) {
+      const std::size_t p = pts_.walls_begin() + q;
+      vec_at(grho_, p) = physics::hydrostatic_gradient<D>(eos_, pts_.rho[p], gravity_);
+      std::fill_n(gvel_.begin() + static_cast<std::ptrdiff_t>(p * D * D), D * D, 0.0);
+    }
     for (std::size_t g = 0; g < images_.size(); ++g) {
       const auto& im = images_.images()[g];
       const std::size_t p = im.parent, q = pts_.images_begin() + g;
@@ -1108,10 +1243,11 @@ class SphAle final : public Domain, public ParticleCoupling {
     // Reconstructed velocities (for the tangential part): D > 1 only.
     const Real* v_l = D > 1 ? blk.vl.data() + o * D : nullptr;
     const Real* v_r = D > 1 ? blk.vr.data() + o * D : nullptr;
-    // docs/theory.md §2.8: a wall is impermeable, its images exchange no mass.
+    // docs/theory.md §2.8-2.9: a wall is impermeable, its images and wall points exchange
+    // no mass.
     const std::size_t g = j - pts_.images_begin();
     const std::size_t c = j - pts_.external_begin() - overlap_.cells.size();
-    const bool wall = (g < pts_.images && wall_[images_.images()[g].face]) ||
+    const bool wall = (g < pts_.images && image_massless_[g]) || pts_.is_wall(j) ||
                       (c < cell_images_.size() && wall_[cell_images_[c].face]);
     const physics::PairFlux<D> f = physics::pair_flux<D>(gn, wall ? 0.0 : blk.mf[o], blk.pf[o], n, v_l, v_r);
     const Real tv = physics::volume_rate(Eigen::Map<const V>(&pts_.v0[i * D]), Eigen::Map<const V>(&pts_.v0[j * D]), gw);
@@ -1139,6 +1275,17 @@ class SphAle final : public Domain, public ParticleCoupling {
   /// Images of the overlap's cells (make_cell_images()): parent = cell index, or an earlier
   /// image's index + number of cells.
   std::vector<typename layer::MirrorImages<D>::Image> cell_images_;
+  /// Per image: it carries no mass (mark_massless_images()).
+  std::vector<char> image_massless_;
+  // Obstacles (docs/theory.md §2.9): wall points (positions, surface normals, volume), the
+  // pairs with them and their kernel values, and the Shepard sums of their states.
+  std::vector<Obstacle> obstacles_;
+  Real spacing_ = 0;
+  std::vector<Real> wall_x_, wall_n_;
+  Real wall_w0_ = 0;
+  std::vector<std::uint32_t> wall_pairs_;
+  std::vector<Real> wall_r_, wall_kernel_, wall_v_;
+  std::vector<physics::WallSums> wall_sums_;
   Tait eos_;
   Box bounds_;
   std::array<BoundarySpec, 2 * D> bc_{};

@@ -53,6 +53,23 @@ pelton::Schema sph_schema() {
            "empty, and fluid next to empty space has a free surface (p = 0 beyond it). Absent: the "
            "whole box is fluid; an empty list is an error")
       .length(1, 100000);
+  pelton::Schema obstacle;
+  obstacle.choice("shape", {"block", "cylinder"}, "block: lower, upper; cylinder: center, radius (and axis in 3D)")
+      .require();
+  obstacle.reals("lower", "block: lower corner (m, one entry per dimension)").length(1, 3);
+  obstacle.reals("upper", "block: upper corner (m, one entry per dimension)").length(1, 3);
+  obstacle.reals("center", "cylinder: a point on its axis (m, one entry per dimension)").length(1, 3);
+  obstacle.real("radius", "cylinder: radius (m)");
+  obstacle.choice("axis", {"x", "y", "z"}, "cylinder in 3D: the axis it is parallel to (it spans the box)")
+      .def(std::string("z"));
+  s.tables("obstacle", std::move(obstacle),
+           "solid obstacles inside the box ([[domains.NAME.obstacle]] tables or an inline array; 2D "
+           "and 3D): blocks or cylinders. Lattice points inside one hold no particle; those within "
+           "a kernel support of its surface are wall points whose state is the fluid's around them "
+           "(docs/theory.md §2.9): an impermeable, free-slip wall. Surfaces are resolved to the "
+           "lattice (dx/2). An obstacle may extend beyond the box; not within a kernel support of "
+           "a periodic face, not in a scene with FV domains")
+      .length(1, 1000);
   s.boolean("renormalise",
             "renormalised kernel gradients (L_i = [sum_j w_j gradW_ij (x) (x_j - x_i)]^-1): exact "
             "gradients of linear fields, removes the kernel-moment error M1 != 1; fluxes use the "
@@ -86,7 +103,144 @@ Settings settings_of(const pelton::Params& p) {
     }
     s.fluid.push_back(b);
   }
+  for (const pelton::Params& o : p.tables("obstacle")) {
+    pelton::sph::Obstacle ob;
+    const auto get3 = [&o](const char* key, std::array<Real, 3>& a) {
+      if (!o.given(key)) return;
+      const auto v = o.reals(key);
+      for (std::size_t d = 0; d < v.size() && d < 3; ++d) a[d] = v[d];
+    };
+    if (o.string("shape") == "cylinder") {
+      ob.shape = pelton::sph::Obstacle::Shape::cylinder;
+      get3("center", ob.center);
+      ob.radius = o.given("radius") ? o.real("radius") : 0.0;
+      const std::string a = o.string("axis");
+      ob.axis = a == "x" ? 0 : a == "y" ? 1 : 2;
+    } else {
+      get3("lower", ob.block.lower);
+      get3("upper", ob.block.upper);
+    }
+    s.obstacles.push_back(ob);
+  }
   return s;
+}
+
+/// The obstacles: the keys of their shape (and no other), one entry per dimension, a
+/// lattice point inside, inside the box in part, away from periodic faces, and fluid left
+/// outside them.
+bool check_obstacles(const pelton::Params& p, const pelton::Context& ctx, Real support,
+                     std::vector<pelton::Diagnostic>& out) {
+  static constexpr const char* axes[] = {"x", "y", "z"};
+  const std::vector<pelton::Params> list = p.tables("obstacle");
+  if (list.empty()) return true;
+  const auto dim = static_cast<std::size_t>(ctx.dim);
+  const std::size_t before = out.size();
+  if (ctx.dim == 1) {
+    out.push_back(p.diag("obstacle", fmt::format("{}.obstacle: obstacles need run.dimension = 2 or 3 (in 1D a wall "
+                                                 "inside the tube splits it into two tubes: use two scenes)",
+                                                 p.path())));
+    return false;
+  }
+  const Settings s = settings_of(p);
+  const pelton::sph::Lattice l = pelton::sph::make_lattice(ctx.dim, ctx.bounds, p.integer("particles"));
+  const Real radius = support * s.h_over_dx * l.spacing[0];
+  for (std::size_t k = 0; k < list.size(); ++k) {
+    const pelton::Params& o = list[k];
+    const bool cyl = o.string("shape") == "cylinder";
+    const std::vector<const char*> mine = cyl ? std::vector<const char*>{"center", "radius"}
+                                              : std::vector<const char*>{"lower", "upper"};
+    const std::vector<const char*> other = cyl ? std::vector<const char*>{"lower", "upper"}
+                                               : std::vector<const char*>{"center", "radius", "axis"};
+    bool ok = true;
+    for (const char* key : other)
+      if (o.given(key)) {
+        out.push_back(o.diag(key, fmt::format("{}: '{}' is not a key of a {} (its keys: {})", o.path(), key,
+                                              cyl ? "cylinder" : "block",
+                                              cyl ? "center, radius, axis in 3D" : "lower, upper")));
+        ok = false;
+      }
+    if (cyl && ctx.dim == 2 && o.given("axis")) {
+      out.push_back(o.diag("axis", fmt::format("{}: axis is for 3D cylinders only (in 2D a cylinder is a disc)",
+                                               o.path())));
+      ok = false;
+    }
+    for (const char* key : mine) {
+      if (!o.given(key)) {
+        out.push_back(o.diag("shape", fmt::format("{}: a {} needs '{}'", o.path(), cyl ? "cylinder" : "block", key)));
+        ok = false;
+      } else if (std::string(key) != "radius" && o.reals(key).size() != dim) {
+        out.push_back(o.diag(key, fmt::format("{}: {} needs {} entries (run.dimension = {}), got {}", o.path(), key,
+                                              dim, ctx.dim, o.reals(key).size())));
+        ok = false;
+      }
+    }
+    if (!ok) continue;
+    const pelton::sph::Obstacle& ob = s.obstacles[k];
+    if (cyl && !(ob.radius > 0)) {
+      out.push_back(o.diag("radius", fmt::format("{}: radius = {:g} must be positive", o.path(), ob.radius)));
+      continue;
+    }
+    if (!cyl)
+      for (std::size_t d = 0; d < dim && ok; ++d)
+        if (!(ob.block.lower[d] < ob.block.upper[d])) {
+          out.push_back(o.diag("upper", fmt::format("{}: the block is empty along {}: lower = {:g} is not below upper "
+                                                    "= {:g}",
+                                                    o.path(), axes[d], ob.block.lower[d], ob.block.upper[d])));
+          ok = false;
+        }
+    if (!ok) continue;
+    // Its extent per axis (a cylinder's along its axis: the box).
+    std::array<Real, 3> lo{}, hi{};
+    for (std::size_t d = 0; d < dim; ++d) {
+      const bool along = cyl && ctx.dim == 3 && static_cast<int>(d) == ob.axis;
+      lo[d] = !cyl ? ob.block.lower[d] : along ? ctx.bounds.lower[d] : ob.center[d] - ob.radius;
+      hi[d] = !cyl ? ob.block.upper[d] : along ? ctx.bounds.upper[d] : ob.center[d] + ob.radius;
+    }
+    const char* where = cyl ? "center" : "lower";
+    for (std::size_t d = 0; d < dim && ok; ++d) {
+      if (hi[d] <= ctx.bounds.lower[d] || lo[d] >= ctx.bounds.upper[d]) {
+        out.push_back(o.diag(where, fmt::format("{}: the obstacle [{:g}, {:g}] along {} lies outside the box [{:g}, "
+                                                "{:g}] (geometry.lower/upper)",
+                                                o.path(), lo[d], hi[d], axes[d], ctx.bounds.lower[d],
+                                                ctx.bounds.upper[d])));
+        ok = false;
+      } else if (ctx.boundaries[2 * d].type == pelton::BoundaryType::periodic &&
+                 (lo[d] < ctx.bounds.lower[d] + radius || hi[d] > ctx.bounds.upper[d] - radius)) {
+        out.push_back(o.diag(where, fmt::format("{}: the obstacle [{:g}, {:g}] comes within a kernel support ({:g} m) "
+                                                "of the periodic {} faces; keep it at least that far from them",
+                                                o.path(), lo[d], hi[d], radius, axes[d])));
+        ok = false;
+      }
+    }
+    if (!ok) continue;
+    // A lattice point inside (else it would silently be no obstacle at all): the lattice
+    // indices of its bounding box clipped to the box, scanned until one is inside.
+    std::array<std::size_t, 3> k0{}, kn{1, 1, 1};
+    std::size_t total = 1;
+    for (std::size_t d = 0; d < dim; ++d) {
+      const Real sp = l.spacing[d];
+      const Real a = std::max<Real>(0.0, std::ceil((lo[d] - ctx.bounds.lower[d]) / sp - 0.5));
+      const Real b = std::min<Real>(static_cast<Real>(l.count[d] - 1), std::floor((hi[d] - ctx.bounds.lower[d]) / sp - 0.5));
+      k0[d] = static_cast<std::size_t>(a);
+      kn[d] = b >= a ? static_cast<std::size_t>(b - a) + 1 : 0;
+      total *= kn[d];
+    }
+    bool inside = false;
+    for (std::size_t q = 0; q < total && !inside; ++q) {
+      std::array<Real, 3> x{};
+      std::size_t index = q;
+      for (std::size_t d = 0; d < dim; ++d) {
+        x[d] = ctx.bounds.lower[d] + (static_cast<Real>(k0[d] + index % kn[d]) + 0.5) * l.spacing[d];
+        index /= kn[d];
+      }
+      inside = ob.contains(x.data(), ctx.dim);
+    }
+    if (!inside)
+      out.push_back(o.diag(where, fmt::format("{}: the obstacle holds no lattice point (spacing {:.6g} m along x): it "
+                                              "would not be there; make it larger or use more particles",
+                                              o.path(), l.spacing[0])));
+  }
+  return out.size() == before;
 }
 
 /// The fluid regions: one entry per dimension, lower < upper, inside the box, and at least
@@ -149,6 +303,7 @@ void check_sph(const pelton::Params& p, const pelton::Context& ctx, std::vector<
     }
   }
   if (!check_fluid(p, ctx, out)) return;
+  if (!check_obstacles(p, ctx, support, out)) return;
   if (auto e = pelton::sph::validate(settings_of(p), ctx, support, velocity_entries(p))) {
     out.push_back(p.diag(e->first, e->second));
     return;

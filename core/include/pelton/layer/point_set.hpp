@@ -4,7 +4,7 @@
 // A PointSet holds the points a pair loop sees, as structure-of-arrays fields over one
 // index range:
 //
-//     [ owned | remote halo | boundary images | external ]
+//     [ owned | remote halo | walls | boundary images | external ]
 //       0 .. owned()          halo: neighbours only, never updated by the pair loop
 //
 // - owned: the points this rank integrates (SPH particles). Each has a global id, set
@@ -13,6 +13,9 @@
 //   survives it.
 // - remote halo: copies of points owned by other ranks, filled by
 //   Communicator::exchange() along `remote` (always empty in a serial run).
+// - walls: fixed points of the solver's solid obstacles (wall points); their state is the
+//   solver's (its wall physics). They come before the images, so the box faces mirror
+//   them too: an obstacle on a wall gets its images beyond it, as the fluid does.
 // - boundary images: mirror images across non-periodic faces (wall/open-boundary ghost
 //   particles), made by MirrorImages from the points before them, so images of images
 //   give edges and corners; the solver gives them their state (its boundary physics).
@@ -43,18 +46,22 @@ struct PointSet {
   /// Global ids of the owned points.
   std::vector<std::uint64_t> gid;
 
-  // Ranges: [0, owned) | [owned, owned + remote) | images | external.
+  // Ranges: [0, owned) | [owned, owned + remote) | walls | images | external.
   std::size_t owned = 0;
   std::size_t remote = 0;
+  std::size_t walls = 0;
   std::size_t images = 0;
   std::size_t external = 0;
   /// Where the remote halo comes from (Communicator::exchange).
   HaloPlan remote_plan;
 
-  [[nodiscard]] std::size_t size() const { return owned + remote + images + external; }
-  [[nodiscard]] std::size_t images_begin() const { return owned + remote; }
-  [[nodiscard]] std::size_t external_begin() const { return owned + remote + images; }
-  /// Points that carry a reconstruction (owned, remote, images); external points do not.
+  [[nodiscard]] std::size_t size() const { return owned + remote + walls + images + external; }
+  [[nodiscard]] std::size_t walls_begin() const { return owned + remote; }
+  [[nodiscard]] std::size_t images_begin() const { return owned + remote + walls; }
+  [[nodiscard]] std::size_t external_begin() const { return owned + remote + walls + images; }
+  [[nodiscard]] bool is_wall(std::size_t p) const { return p - walls_begin() < walls; }
+  /// Points that carry a reconstruction (owned, remote, walls, images); external points do
+  /// not.
   [[nodiscard]] std::size_t solid() const { return external_begin(); }
   [[nodiscard]] bool is_owned(std::size_t p) const { return p < owned; }
 
@@ -77,7 +84,7 @@ struct PointSet {
 };
 
 /// Mirror images across faces (face 2d: lower face of axis d, 2d + 1: upper), axis by
-/// axis: every point before them (owned, remote, and the images of earlier axes, which
+/// axis: every point before them (owned, remote, walls, and the images of earlier axes, which
 /// gives edge and corner images) within `reach` of a mirrored face gets one. An image
 /// takes its parent's position mirrored and its parent's volume; the rest of its state is
 /// the solver's boundary rule, applied in image order (a parent always comes first).
