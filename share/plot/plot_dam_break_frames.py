@@ -4,7 +4,8 @@ T = t sqrt(2 g / a), side by side, the tank outlined (the README's picture).
 
 RUN is a Pelton run folder written with run.output_every > 0 (its profiles.csv index and
 profile_NNNN.csv snapshots, and final.csv); for each --T the snapshot nearest in time is
-drawn. --a is the column width (default 0.146 m), --g gravity (9.81 m/s^2).
+drawn. --a is the column width (default 0.146 m), --g gravity (9.81 m/s^2). --scene
+SCENE.toml draws the obstacles of the scene's domains (`[[domains.NAME.obstacle]]`) in grey.
 
     build/bin/pelton run share/scenes/dam_break_2d.toml --set domains.water.particles=320 \\
         --set run.output_every=0.043142 --output out/dam_break_80
@@ -58,6 +59,39 @@ def read_particles(path):
     return x, y, speed
 
 
+def read_obstacles(scene):
+    """The obstacles of every domain of a scene file: ("block", lower, upper) or
+    ("cylinder", center, radius)."""
+    import tomllib
+
+    try:
+        with open(scene, "rb") as f:
+            doc = tomllib.load(f)
+    except (OSError, tomllib.TOMLDecodeError) as e:
+        sys.exit(f"{scene}: {e}")
+    out = []
+    for name, dom in doc.get("domains", {}).items():
+        for k, o in enumerate(dom.get("obstacle", [])):
+            shape = o.get("shape")
+            if shape == "block" and "lower" in o and "upper" in o:
+                out.append(("block", o["lower"], o["upper"]))
+            elif shape == "cylinder" and "center" in o and "radius" in o:
+                out.append(("cylinder", o["center"], o["radius"]))
+            else:
+                sys.exit(f"{scene}: domains.{name}.obstacle[{k}]: a block needs lower/upper, a cylinder center/radius")
+    return out
+
+
+def draw_obstacles(ax, obstacles):
+    from matplotlib.patches import Circle, Rectangle
+
+    for shape, a, b in obstacles:
+        if shape == "block":
+            ax.add_patch(Rectangle((a[0], a[1]), b[0] - a[0], b[1] - a[1], color="0.55", lw=0))
+        else:
+            ax.add_patch(Circle((a[0], a[1]), b, color="0.55", lw=0))
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("run", help="run folder with profiles.csv")
@@ -67,10 +101,12 @@ def main():
     ap.add_argument("--tank", type=float, nargs=2, default=[4.0, 3.0], help="tank length and height over a")
     ap.add_argument("--out", "--output", "-o", dest="out", default="dam_break_frames.png", help="PNG written")
     ap.add_argument("--dpi", type=int, default=150)
+    ap.add_argument("--scene", help="the run's scene file: its obstacles are drawn")
     args = ap.parse_args()
     run = pathlib.Path(args.run)
     if not run.is_dir():
         sys.exit(f"{run}: not a run folder")
+    obstacles = read_obstacles(args.scene) if args.scene else []
     snaps = read_index(run)
     k = math.sqrt(2.0 * args.g / args.a)
     frames = []
@@ -84,6 +120,7 @@ def main():
     for ax, (T, (x, y, s)) in zip(axes[0], frames):
         sc = ax.scatter(x, y, c=s, s=1.2, cmap="viridis", vmin=0.0, vmax=vmax, linewidths=0)
         ax.plot([0, L, L, 0, 0], [0, 0, H, H, 0], color="0.3", lw=0.8)
+        draw_obstacles(ax, obstacles)
         ax.set_xlim(-0.02 * L, 1.02 * L)
         ax.set_ylim(-0.02 * H, 1.02 * H)
         ax.set_aspect("equal")
