@@ -258,6 +258,14 @@ TEST(Obstacles, BadObstaclesArePositionedErrors) {
                                                registry(), "1d.toml");
   ASSERT_EQ(one_d.size(), 1u);
   EXPECT_NE(one_d[0].find("obstacles need run.dimension = 2 or 3"), std::string::npos) << one_d[0];
+  // Obstacles that leave no fluid.
+  const auto covered = pelton::test::diagnostics(
+      box_scene("[[domains.water.obstacle]]\nshape = \"cylinder\"\ncenter = [0.5, 0.3]\nradius = 1e300\n"), registry(),
+      "covered.toml");
+  ASSERT_EQ(covered.size(), 1u);
+  EXPECT_NE(covered[0].find("error: domains.water.obstacle: the obstacles cover every lattice point of the fluid"),
+            std::string::npos)
+      << covered[0];
   // Beside FV blocks (the cells of an overlap have no wall points).
   const std::string coupled = pelton::test::read_scene("hydrostatic_tank_2d_coupled.toml") +
                               "\n[[domains.water.obstacle]]\nshape = \"cylinder\"\ncenter = [0.5, 0.8]\nradius = 0.05\n";

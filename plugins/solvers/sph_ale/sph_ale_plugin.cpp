@@ -69,7 +69,7 @@ pelton::Schema sph_schema() {
            "(docs/theory.md §2.9): an impermeable, free-slip wall. Surfaces are resolved to the "
            "lattice (dx/2). An obstacle may extend beyond the box; not within a kernel support of "
            "a periodic face, not in a scene with FV domains")
-      .length(1, 1000);
+      .length(1, 64);
   s.boolean("renormalise",
             "renormalised kernel gradients (L_i = [sum_j w_j gradW_ij (x) (x_j - x_i)]^-1): exact "
             "gradients of linear fields, removes the kernel-moment error M1 != 1; fluxes use the "
@@ -240,6 +240,25 @@ bool check_obstacles(const pelton::Params& p, const pelton::Context& ctx, Real s
                                               "would not be there; make it larger or use more particles",
                                               o.path(), l.spacing[0])));
   }
+  if (out.size() != before) return false;
+  // Fluid left outside the obstacles (the first lattice point found ends the scan).
+  const auto n = static_cast<std::size_t>(l.total(ctx.dim));
+  bool fluid_left = false;
+  for (std::size_t q = 0; q < n && !fluid_left; ++q) {
+    std::array<Real, 3> x{};
+    std::size_t index = q;
+    for (std::size_t d = 0; d < dim; ++d) {
+      const auto c = static_cast<std::size_t>(l.count[d]);
+      x[d] = ctx.bounds.lower[d] + (static_cast<Real>(index % c) + 0.5) * l.spacing[d];
+      index /= c;
+    }
+    fluid_left = pelton::sph::in_fluid(s.fluid, x.data(), ctx.dim) &&
+                 pelton::sph::obstacle_at(s.obstacles, x.data(), ctx.dim) < 0;
+  }
+  if (!fluid_left)
+    out.push_back(p.diag("obstacle", fmt::format("{}.obstacle: the obstacles cover every lattice point of the fluid: "
+                                                 "no particle would be left",
+                                                 p.path())));
   return out.size() == before;
 }
 
