@@ -546,7 +546,11 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
     std::error_code ec;
     std::string text = std::filesystem::exists(file, ec) ? std::string() : probe_header(probes);
     text += probe_row(t, evaluate_probes(probes, ctx_, ptrs));
-    append_to_file(file, text);
+    try {
+      append_to_file(file, text);
+    } catch (const std::runtime_error& e) {
+      throw OutputError(fmt::format("{} (at t = {:.6g} s, step {})", e.what(), t, r.steps));  // disk full
+    }
   };
 
   auto write_checkpoint_now = [&] {
@@ -555,7 +559,13 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
     k.steps = r.steps;
     k.wall_time_s = wall_before + seconds_since(start);
     const auto file = opt.output_dir / checkpoint_file_name(r.steps);
-    write_checkpoint(file, checkpoint(k));
+    try {
+      write_checkpoint(file, checkpoint(k));
+    } catch (const WriteInterrupted&) {
+      throw;
+    } catch (const std::runtime_error& e) {
+      throw OutputError(fmt::format("{} (the checkpoint at t = {:.6g} s)", e.what(), t));  // disk full
+    }
     last_checkpoint_step = r.steps;
     r.checkpoints.push_back(file);
     auto all = list_checkpoints(opt.output_dir);
@@ -577,9 +587,15 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
       } catch (const WriteInterrupted&) {
         if (vtk_series) vtk_series->abandon();
         return false;
+      } catch (const std::runtime_error& e) {
+        throw OutputError(fmt::format("{} (snapshot {} at t = {:.6g} s)", e.what(), snapshot, t));  // disk full
       }
       if (vtk_series) vtk_series->commit();  // no stop between the profile and its VTK files
-      append_profile_index(opt.output_dir, snapshot, file, t, r.steps);
+      try {
+        append_profile_index(opt.output_dir, snapshot, file, t, r.steps);
+      } catch (const std::runtime_error& e) {
+        throw OutputError(e.what());
+      }
     }
     ++snapshot;
     return true;

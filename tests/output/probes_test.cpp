@@ -485,3 +485,20 @@ TEST(Probes, FreshRunRemovesAnEarlierProbesCsv) {
   EXPECT_EQ(lines[3].substr(0, 5), "0.02,");
   fs::remove_all(dir);
 }
+
+// A full disk while probes.csv is appended (here: the file is /dev/full) is an output error
+// (exit 4) that names the file and the time, not an unexpected one.
+TEST(Probes, FullDiskWhileAppendingIsAnOutputErrorNamingTheFile) {
+  if (!fs::exists("/dev/full")) GTEST_SKIP() << "no /dev/full on this system";
+  const auto dir = temp_dir("full");
+  fs::create_directories(dir / "out");
+  fs::create_symlink("/dev/full", dir / "out" / "probes.csv");
+  const auto r = run_cmd("run " + q(kTank) + " --no-progress --set run.end_time=0.05 --output " + q(dir / "out"));
+  EXPECT_EQ(r.code, 4) << r.out;
+  EXPECT_NE(r.out.find("probes.csv: No space left on device (at t = 0 s, step 0); the files written before it are "
+                       "kept"),
+            std::string::npos)
+      << r.out;
+  EXPECT_EQ(r.out.find("unexpected"), std::string::npos) << r.out;
+  fs::remove_all(dir);
+}
