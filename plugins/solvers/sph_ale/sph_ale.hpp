@@ -228,23 +228,42 @@ class SphAle final : public Domain, public ParticleCoupling {
   }
 
   /// The positions of the last neighbour search while its candidates are being reused:
-  /// the pair order (hence every sum, to the last bit) depends on them.
+  /// the pair order (hence every sum, to the last bit) depends on them through the image
+  /// set. With an overlap, then the count and positions of the cells it searched with.
   [[nodiscard]] std::vector<Real> checkpoint_extra() const override {
     if (!verlet_.valid()) return {};
-    return verlet_.reference();
+    std::vector<Real> extra = verlet_.reference();
+    if (!geometry_overlap_) return extra;
+    extra.push_back(static_cast<Real>(search_cells_x_.size() / D));
+    extra.insert(extra.end(), search_cells_x_.begin(), search_cells_x_.end());
+    return extra;
   }
 
   void restore(Real t, std::span<const Real> extra) override {
     if (!extra.empty()) {
-      if (extra.size() != n_ * D)
+      // [reference positions (n * D) | with an overlap: cell count, cell positions]
+      const std::size_t nref = n_ * D;
+      const std::size_t ncells = extra.size() > nref ? static_cast<std::size_t>(extra[nref]) : 0;
+      if (extra.size() < nref || (extra.size() > nref && extra.size() != nref + 1 + ncells * D))
         throw std::invalid_argument("sph-ale: checkpoint holds " + std::to_string(extra.size()) +
-                                    " reference positions for " + std::to_string(n_ * D));
-      // Redo that search at those positions (it depends on nothing else), then come
-      // back to the current ones: the candidates are reused from there, as they were.
-      const std::vector<Real> now(state_.begin(), state_.begin() + static_cast<std::ptrdiff_t>(n_ * D));
-      std::copy(extra.begin(), extra.end(), state_.begin());
+                                    " neighbour-search values for " + std::to_string(nref) +
+                                    " reference positions (and the searched cells)");
+      // Redo that search at those positions (it depends on nothing else: the effective
+      // positions and the cells' positions), then come back to the current ones: the
+      // candidates are reused from there, as they were. The coupling sets the real
+      // overlap before the next right-hand side.
+      const std::vector<Real> now(state_.begin(), state_.begin() + static_cast<std::ptrdiff_t>(nref));
+      std::copy(extra.begin(), extra.begin() + static_cast<std::ptrdiff_t>(nref), state_.begin());
       verlet_.invalidate();
       update_primitives();
+      overlap_ = Overlap{};
+      if (extra.size() > nref) {
+        overlap_.cells.x.assign(extra.begin() + static_cast<std::ptrdiff_t>(nref + 1), extra.end());
+        overlap_.cells.volume.assign(ncells, 1.0);
+        overlap_.cells.rho.assign(ncells, eos_.rho0);
+        overlap_.cells.v.assign(ncells * D, 0.0);
+      }
+      overlap_active_ = extra.size() > nref;
       build_geometry();
       std::copy(now.begin(), now.end(), state_.begin());
     } else {
@@ -708,8 +727,9 @@ class SphAle final : public Domain, public ParticleCoupling {
   /// The points (particles at their effective x, w: x_bar, w_bar when an overlap is set;
   /// their images; the external points), the pair list and its kernel gradients. The
   /// Verlet candidates (and the image set) are reused until some particle has moved more
-  /// than skin R / 2 (VerletPairs); with an overlap the halo changes at every stage, so
-  /// there is no reuse.
+  /// than skin R / 2 (VerletPairs); with an overlap, its effective position (x_bar where
+  /// cut: a particle that becomes cut or covered may jump), and while the overlap's cells
+  /// are those of the search (they do not move; the set changes when the coupling retags).
   void build_geometry() {
     // At a stop request the step is rolled back: its geometry is not needed.
     if (stop_requested()) {
@@ -735,23 +755,28 @@ class SphAle final : public Domain, public ParticleCoupling {
     // The obstacles' wall points (fixed) before the images, which mirror them too.
     std::copy(wall_x_.begin(), wall_x_.end(), px.begin() + static_cast<std::ptrdiff_t>(pts_.walls_begin() * D));
     std::fill(pvol.begin() + static_cast<std::ptrdiff_t>(pts_.walls_begin()), pvol.end(), wall_w0_);
-    // Coupled geometry (x_bar, cells) changes every stage: no reuse.
-    const bool rebuild = !verlet_.valid() || overlap_active_ || geometry_overlap_ ||
+    // The candidates are reused while no particle's effective position (x_bar where cut)
+    // has moved skin R / 2 and the external points (the overlap's cells, fixed) are the ones
+    // of the search: then every pair closer than R is a candidate, as without an overlap.
+    const bool rebuild = !verlet_.valid() || overlap_active_ != geometry_overlap_ ||
+                         (overlap_active_ && overlap_.cells.x != search_cells_x_) ||
                          verlet_.moved_beyond_skin(px.data(), n_, parallel_min);
+    pts_.external = 0;
     if (rebuild) {
-      pts_.external = 0;
       images_.make(pts_, verlet_.reach());
       mark_massless_images();
-      pts_.external = overlap_active_ ? overlap_.cells.size() : 0;
-      for (std::size_t l = 0; l < pts_.external; ++l) {
-        for (int d = 0; d < D; ++d) px.push_back(overlap_.cells.x[l * D + d]);
-        pvol.push_back(overlap_.cells.volume[l]);
-      }
-      if (overlap_active_) make_cell_images(px, pvol);
-      pts_.external += cell_images_.size();
+      search_cells_x_ = overlap_active_ ? overlap_.cells.x : std::vector<Real>{};
     } else {
-      images_.follow(pts_);  // no external points: the candidates are reused only without
+      images_.follow(pts_);
     }
+    pts_.external = overlap_active_ ? overlap_.cells.size() : 0;
+    for (std::size_t l = 0; l < pts_.external; ++l) {
+      for (int d = 0; d < D; ++d) px.push_back(overlap_.cells.x[l * D + d]);
+      pvol.push_back(overlap_.cells.volume[l]);
+    }
+    if (overlap_active_) make_cell_images(px, pvol);
+    else cell_images_.clear();
+    pts_.external += cell_images_.size();
     const std::size_t np = pts_.size();
     std::vector<Real>& prho = pts_.rho;
     std::vector<Real>& pv = pts_.v;
@@ -771,7 +796,7 @@ class SphAle final : public Domain, public ParticleCoupling {
       const auto& im = cell_images_[g];
       image_state(im.face, pts_.external_begin() + im.parent, pts_.external_begin() + ncells + g, 0.0);
     }
-    if (rebuild) verlet_.search(px.data(), np, n_, !overlap_active_);
+    if (rebuild) verlet_.search(px.data(), np, n_, true);
     verlet_.filter(px.data(), pairs_, parallel_min);
     find_wall_pairs();
 
@@ -1320,6 +1345,7 @@ class SphAle final : public Domain, public ParticleCoupling {
   std::vector<Real> pown_;  // see mark_touched()
 
   Overlap overlap_;
+  std::vector<Real> search_cells_x_;  ///< the cells' positions at the last neighbour search
   bool overlap_active_ = false;
   bool geometry_overlap_ = false;
   bool geometry_dirty_ = true;
