@@ -1420,6 +1420,13 @@ class SceneBuilder {
     // cells in an overlap would need wall points of their own, which they do not have yet.
     const bool meshes = std::any_of(costs.begin(), costs.end(), [](const DomainCost& c) { return !c.particles; });
     for (const DomainCost& c : costs)
+      if (meshes && c.particles && c.p.has("shifting") && c.p.real("shifting") > 0)
+        v_.error(c.p.pos("shifting"),
+                 fmt::format("{}.shifting: particle shifting in a scene with FV blocks is not supported yet (the "
+                             "overlap's volumes do not partition the kernel support, so every particle near a "
+                             "block would be shifted); set it to 0 or remove the FV domains",
+                             c.p.path()));
+    for (const DomainCost& c : costs)
       if (meshes && c.particles && c.p.has("obstacle") && !c.p.tables("obstacle").empty())
         v_.error(c.p.pos("obstacle"),
                  fmt::format("{}.obstacle: obstacles in a scene with FV blocks are not supported yet (cells in an "

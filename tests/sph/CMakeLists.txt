@@ -12,3 +12,5 @@ pelton_add_test(parallel_tests SOURCES parallel_test.cpp LABELS sph fv)
 pelton_add_test(sph_free_surface_tests SOURCES sph_free_surface_test.cpp LABELS sph)
 # Solid obstacles: wall points, tanks and a dam break with obstacles, bad obstacles.
 pelton_add_test(sph_obstacle_tests SOURCES sph_obstacle_test.cpp LABELS sph)
+# Particle shifting of Lagrangian particles (a transport field: conservation kept).
+pelton_add_test(sph_shifting_tests SOURCES sph_shifting_test.cpp LABELS sph)

@@ -42,6 +42,21 @@ inline Eigen::Map<M<D>> mat(Real* p) {
 /// v0 = 0 within one support of the face, full from two supports on.
 inline Real transport_ramp(Real d, Real radius) { return std::clamp(d / radius - 1.0, 0.0, 1.0); }
 
+/// docs/theory.md §2.4 (eq. 2.4b): the shifting velocity of a particle whose support is
+/// full, from S = sum_j vol_j gradW_ij (zero on a regular lattice, pointing towards where
+/// the particles crowd): -C h c0 S, at most 0.1 c0 long.
+template <int D>
+inline V<D> shifting_velocity(Real coefficient, Real h, Real c0, const V<D>& s) {
+  V<D> dv = -coefficient * h * c0 * s;
+  const Real len = dv.norm(), cap = 0.1 * c0;
+  if (len > cap) dv *= cap / len;
+  return dv;
+}
+
+/// docs/theory.md §2.4: the kernel sum below which a particle's support counts as
+/// truncated (a free surface), where it is not shifted.
+inline constexpr Real kFullSupport = 0.98;
+
 // ---- §5.1 MUSCL reconstruction to the pair midpoint (§2.5 step 2) -----------------------------
 
 template <Limiter L>

@@ -83,6 +83,9 @@ struct Settings {
   Real h_over_dx = 2.0;
   Limiter limiter = Limiter::minmod;
   bool renormalise = false;
+  /// Particle shifting coefficient C (docs/theory.md §2.4, eq. 2.4b): Lagrangian v0 gets
+  /// -C h c0 sum_j vol_j gradW_ij where the support is full. 0: off.
+  Real shifting = 0;
   /// Verlet skin of the neighbour list, in units of the support radius (0: new cell
   /// search at every stage). Results do not depend on it.
   Real skin = 0.15;
@@ -171,6 +174,16 @@ inline std::optional<std::pair<std::string, std::string>> validate(const Setting
   if (s.transport != Transport::prescribed && velocity_entries > 0)
     return std::pair{std::string("transport_velocity"),
                      std::string("transport_velocity is only used with transport = \"prescribed\"")};
+  if (s.shifting > 0 && s.transport != Transport::lagrangian)
+    return std::pair{std::string("shifting"),
+                     std::string("shifting moves Lagrangian particles: it needs transport = \"lagrangian\"")};
+  // Measured (docs/theory.md §2.4): shifted particles below a free surface leave the tank
+  // at rest 3 times as fast (|v| 8.6e-3 against 2.6e-3 m/s in 1 s) and the dam break
+  // blows up after the impact; surfaces need a shift without its normal part (not done).
+  if (s.shifting > 0 && !s.fluid.empty())
+    return std::pair{std::string("shifting"),
+                     std::string("shifting is for fluid that fills the box: with fluid blocks (a free surface) "
+                                 "it pushes the particles under the surface (not supported yet); remove one of them")};
   const Lattice l = make_lattice(ctx.dim, ctx.bounds, s.particles);
   const Real h = s.h_over_dx * l.spacing[0];
   const Real radius = support * h;

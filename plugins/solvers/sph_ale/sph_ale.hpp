@@ -392,6 +392,8 @@ class SphAle final : public Domain, public ParticleCoupling {
                        muscl ? "limiter = " + std::string(limiter_names[static_cast<int>(set_.limiter)]) + " (MUSCL)"
                              : "not allocated: limiter = none"},
                       muscl ? pts_.x.size() * (1 + D) * sizeof(Real) : 0),
+        {"particle shifting: kernel values per pair, shift sums", capacity_bytes(shift_w_, shift_s_, shift_k_),
+         set_.shifting > 0 ? "shifting > 0" : "not allocated: shifting = 0"},
         {"renormalisation matrices L_i", capacity_bytes(lmat_),
          set_.renormalise ? "renormalise = true" : "not allocated: renormalise = false"},
         {"overlap: w_bar, x_bar, cells, pressure difference terms",
@@ -815,6 +817,8 @@ class SphAle final : public Domain, public ParticleCoupling {
       const Real inv = 1.0 / pairs_.r[k];
       for (int d = 0; d < D; ++d) pairs_.dx[k * D + d] *= inv;
     }
+    // (The scene checks refuse shifting with an FV block; an overlap set by hand skips it.)
+    if (set_.shifting > 0 && set_.transport == Transport::lagrangian && !overlap_active_) shift_particles();
     index_.build(pairs_.i, pairs_.j, n_, parallel_min, /*transpose=*/false);  // every sum is a scatter
     if (set_.renormalise) renormalisation();
     if (set_.renormalise && moment_scatter_.stopped()) {
@@ -824,6 +828,37 @@ class SphAle final : public Domain, public ParticleCoupling {
     mark_touched();
     geometry_dirty_ = false;
     geometry_overlap_ = overlap_active_;
+  }
+
+  /// docs/theory.md §2.4 (eq. 2.4b): Lagrangian v0 with the shifting velocity, for the
+  /// particles whose support is full (kernel sum >= kFullSupport; images and wall points
+  /// complete it at walls). From the positions alone, so it is set with the geometry; the
+  /// sums run serially over the pair list (the same bits for any thread count), and v0 is
+  /// rebuilt from v each time (calling it twice changes nothing).
+  void shift_particles() {
+    const std::size_t npair = pairs_.size();
+    shift_w_.resize(npair);
+    if (npair > 0) kernel_->evaluate(D, h_, npair, pairs_.r.data(), shift_w_.data(), nullptr);
+    shift_s_.assign(n_ * D, 0.0);
+    shift_k_.assign(n_, 0.0);
+    const Real* vol = pts_.volume.data();
+    for (std::size_t k = 0; k < npair; ++k) {
+      const std::size_t i = pairs_.i[k], j = pairs_.j[k];
+      const V gw = g_[k] * Eigen::Map<const V>(&pairs_.dx[k * D]);
+      vec_at(shift_s_, i) += vol[j] * gw;
+      shift_k_[i] += vol[j] * shift_w_[k];
+      if (j < n_) {
+        vec_at(shift_s_, j) -= vol[i] * gw;
+        shift_k_[j] += vol[i] * shift_w_[k];
+      }
+    }
+    const Real w_self = kernel_->value(D, h_, 0.0);
+    for (std::size_t i = 0; i < n_; ++i) {
+      if (shift_k_[i] + vol[i] * w_self < physics::kFullSupport) continue;
+      const V dv = physics::shifting_velocity<D>(set_.shifting, h_, eos_.c0, Eigen::Map<const V>(&shift_s_[i * D]));
+      const Real a = transport_ramp(state_.data() + i * D);
+      vec_at(pts_.v0, i) = a * (Eigen::Map<const V>(&pts_.v[i * D]) + dv);
+    }
   }
 
   /// docs/theory.md §7.4 (ADR 0005).
@@ -1346,6 +1381,7 @@ class SphAle final : public Domain, public ParticleCoupling {
 
   Overlap overlap_;
   std::vector<Real> search_cells_x_;  ///< the cells' positions at the last neighbour search
+  std::vector<Real> shift_w_, shift_s_, shift_k_;  ///< shift_particles(): W per pair, S_i, kernel sums
   bool overlap_active_ = false;
   bool geometry_overlap_ = false;
   bool geometry_dirty_ = true;

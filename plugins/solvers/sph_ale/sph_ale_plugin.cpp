@@ -70,6 +70,14 @@ pelton::Schema sph_schema() {
            "lattice (dx/2). An obstacle may extend beyond the box; not within a kernel support of "
            "a periodic face, not in a scene with FV domains")
       .length(1, 64);
+  s.real("shifting",
+         "particle shifting (transport = \"lagrangian\"): v0 = v - C h c0 sum_j w_j gradW_ij, at "
+         "most 0.1 c0, where the particle's support is full (kernel sum >= 0.98). Keeps the "
+         "particles from clustering and opening voids, as SPH codes' shifting does; the ALE "
+         "fluxes keep mass and momentum exact for any v0 (docs/theory.md §2.4). Not with free "
+         "surfaces (fluid blocks) or FV blocks yet. C = 0: off; 0.5 measured on Taylor-Green")
+      .def(0.0)
+      .range(0.0, 1.0);
   s.boolean("renormalise",
             "renormalised kernel gradients (L_i = [sum_j w_j gradW_ij (x) (x_j - x_i)]^-1): exact "
             "gradients of linear fields, removes the kernel-moment error M1 != 1; fluxes use the "
@@ -94,6 +102,7 @@ Settings settings_of(const pelton::Params& p) {
   s.h_over_dx = k.has("h_over_dx") ? k.real("h_over_dx") : 2.0;
   s.limiter = pelton::limiter_from_string(p.string("limiter")).value_or(pelton::Limiter::minmod);
   s.renormalise = p.boolean("renormalise");
+  s.shifting = p.real("shifting");
   for (const pelton::Params& r : p.tables("fluid")) {
     pelton::Box b;
     const auto lo = r.reals("lower"), hi = r.reals("upper");
