@@ -397,6 +397,15 @@ void Simulation::restore(const Checkpoint& c) {
     const auto& [n, d] = domains_[k];
     const auto& cd = c.domains[k];
     auto u = d->state();
+    // A domain whose point count changed during the run (open boundaries) takes the
+    // checkpoint's count first.
+    if (cd.name == n && cd.method == d->method() && cd.state.size() != u.size()) {
+      try {
+        if (d->resize_for_restore(cd.state.size(), cd.extra)) u = d->state();
+      } catch (const std::invalid_argument& e) {
+        throw bad(fmt::format("domain '{}': {}", n, e.what()));
+      }
+    }
     if (cd.name != n || cd.method != d->method() || cd.state.size() != u.size())
       throw bad(fmt::format("domain {} is '{}' ({}, {} values) in the checkpoint but '{}' ({}, {} values) in the scene",
                             k + 1, cd.name, cd.method, cd.state.size(), n, d->method(), u.size()));

@@ -100,4 +100,22 @@ TEST(LayerMirrorImages, OnlyMirroredAxesAndPointsWithinReach) {
   EXPECT_NEAR(p.x[(3 + 3) * 3 + 2], 1.01, 1e-15);
 }
 
+// Face by face (an open face with a particle buffer has no images): only the faces
+// flagged get images, their images of images included.
+TEST(LayerMirrorImages, PerFaceFlagsLeaveAFaceWithoutImages) {
+  PointSet<2> p;
+  p.owned = 2;
+  p.x = {0.05, 0.05, 0.95, 0.5};
+  p.volume = {1, 1};
+  // x = 0 open (no images), x = 1 and both y faces mirrored.
+  MirrorImages<2> m({false, true, true, true}, {0.0, 1.0, 0.0, 1.0}, true);
+  m.make(p, 0.2);
+  ASSERT_EQ(m.size(), 2u);
+  EXPECT_EQ(m.images()[0].face, 1);  // point 1 across x = 1
+  EXPECT_EQ(m.images()[0].parent, 1u);
+  EXPECT_EQ(m.images()[1].face, 2);  // point 0 across y = 0, not across x = 0
+  EXPECT_EQ(m.images()[1].parent, 0u);
+  EXPECT_NEAR(p.x[(2 + 0) * 2], 1.05, 1e-15);
+}
+
 }  // namespace

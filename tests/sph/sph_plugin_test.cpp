@@ -101,7 +101,12 @@ INSTANTIATE_TEST_SUITE_P(
                 "particles = 10\nkernel = { type = \"wendland-c2\", h_over_dx = 0.5 }", "test.toml:15",
                 "h_over_dx"},
         BadCase{"UnknownRiemann", "particles = 10\nriemann = \"nonesuch\"", "test.toml:15:11", "nonesuch"},
-        BadCase{"UnknownKey", "particles = 10\nparticle = 3", "test.toml:15:1", "domains.sph.particle"}),
+        BadCase{"UnknownKey", "particles = 10\nparticle = 3", "test.toml:15:1", "domains.sph.particle"},
+        BadCase{"MisspeltOpenBoundaries", "particles = 10\nopen_boundaries = \"buffers\"", "test.toml:15:19",
+                "did you mean 'buffer'?"},
+        BadCase{"OpenBuffersWithoutLagrangianParticles",
+                "particles = 10\ntransport = \"eulerian\"\nopen_boundaries = \"buffer\"", "test.toml:16:19",
+                "needs transport = \"lagrangian\""}),
     [](const ::testing::TestParamInfo<BadCase>& i) { return std::string(i.param.name); });
 
 TEST_F(SphPlugin, PeriodicDomainShorterThanThreeSupportsIsRefusedAtParticles) {

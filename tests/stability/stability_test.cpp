@@ -206,18 +206,22 @@ TEST(SolverProblems, HllRusanovAndLinearizedStopWithADiagnosticOnCavitatingData)
 }
 
 // SPH-ALE, Lagrangian, transmissive faces: a uniform flow at 500 m/s (Mach 0.34) must stay
-// uniform (Eulerian particles keep it to 1e-13). With the linearized solver it stops at step
-// 35 with "vacuum in Riemann problem" at x = 0.987 (rho = 974, u = 475) near the outflow
-// face; with HLL it completes with rho down to 267 and |u| up to 1345 m/s at the end
-// particles. Lagrangian colliding shocks fail the same way at the inflow face (step 65).
-TEST(SolverProblems, DISABLED_SphUniformFlowThroughTransmissiveFacesStaysUniform) {
+// uniform (Eulerian particles keep it to 1e-13). With the transport ramp at open faces
+// (open_boundaries = "ramp", docs/theory.md §2.4) the particles pile up at the outflow face
+// and thin out at the inflow face: with the linearized solver it stopped at step 35 with
+// "vacuum in Riemann problem" at x = 0.987, with HLL it completed with rho down to 267.
+// With open-boundary buffers (§2.9, ADR 0011) particles cross the faces and the flow stays
+// uniform: rho within 1e-6 of 1000 in every particle.
+TEST(SolverProblems, SphUniformFlowThroughTransmissiveFacesStaysUniform) {
   for (const char* rs : {"linearized", "hll"}) {
     const RunOutput r = pelton_run(std::string("sph_uniform_flow_") + rs, kStability / "colliding_shocks_sph.toml",
-                                   {"domains.sph.transport=lagrangian", std::string("domains.sph.riemann.type=") + rs,
+                                   {"domains.sph.transport=lagrangian", "domains.sph.open_boundaries=buffer",
+                                    std::string("domains.sph.riemann.type=") + rs,
                                     "initial={ type = \"uniform\", rho = 1000.0, u = 500.0 }"});
     EXPECT_EQ(r.exit_code, 0) << rs << "\n" << r.log;
     const Profile fin = read_profile(r.dir / "final.csv");
-    EXPECT_NEAR(fin.min_rho, 1000.0, 1.0) << rs;
+    EXPECT_NEAR(static_cast<double>(fin.rows), 400.0, 1.0) << rs;  // as many came in as went out
+    EXPECT_NEAR(fin.min_rho, 1000.0, 1e-3) << rs;
   }
 }
 

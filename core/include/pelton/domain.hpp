@@ -205,6 +205,12 @@ class Domain {
   /// state() alone (e.g. the positions at which a reused neighbour list was built: a fresh
   /// search would order the pairs differently and change the sums in the last bits).
   [[nodiscard]] virtual std::vector<Real> checkpoint_extra() const { return {}; }
+  /// A checkpoint whose state holds `values` numbers, with these extras, for a domain
+  /// whose point count changes during a run (particles created and removed at open
+  /// boundaries, docs/adr/0011-sph-open-boundaries.md): resize state() to `values` and
+  /// return true, or return false (the default) if the domain cannot hold it. Called by
+  /// the restore before state() is overwritten, only when the sizes differ.
+  virtual bool resize_for_restore(std::size_t /*values*/, std::span<const Real> /*extra*/) { return false; }
   /// Called at a step boundary after state() was overwritten with a checkpoint's values:
   /// rebuild everything derived exactly as it was when checkpoint_extra() was taken.
   virtual void restore(Real t, std::span<const Real> extra) {

@@ -20,6 +20,13 @@ namespace pelton::sph {
 
 enum class Transport { lagrangian, eulerian, prescribed };
 
+/// What Lagrangian particles do at inlet, outlet and transmissive faces (docs/theory.md
+/// §2.4 and §2.9, docs/adr/0011-sph-open-boundaries.md): `ramp`, v0 blended to 0 near the
+/// face (particles never cross it, mirror images beyond it); `buffer`, particles cross the
+/// face, a buffer of particles beyond it carries the boundary state and particles are
+/// created and removed there.
+enum class OpenBoundaries { ramp, buffer };
+
 struct Settings {
   Index particles = 100;  ///< along x; other axes get the same spacing (rounded to fit)
   Transport transport = Transport::lagrangian;
@@ -33,6 +40,7 @@ struct Settings {
   /// Where the fluid is at the start (`fluid` regions, their union): the lattice points
   /// inside one of them get a particle, the rest of the box is empty. Empty: the whole box.
   std::vector<Box> fluid;
+  OpenBoundaries open_boundaries = OpenBoundaries::ramp;
 };
 
 /// Initial particle lattice: `particles` along x (spacing dx = Lx / particles); along the
@@ -106,6 +114,19 @@ inline std::optional<std::pair<std::string, std::string>> validate(const Setting
   if (s.transport != Transport::prescribed && velocity_entries > 0)
     return std::pair{std::string("transport_velocity"),
                      std::string("transport_velocity is only used with transport = \"prescribed\"")};
+  if (s.open_boundaries == OpenBoundaries::buffer && s.transport != Transport::lagrangian)
+    return std::pair{std::string("open_boundaries"),
+                     std::string("open_boundaries = \"buffer\" moves particles through open faces and needs "
+                                 "transport = \"lagrangian\"; valid: \"ramp\" (any transport) or transport = "
+                                 "\"lagrangian\"")};
+  if (s.open_boundaries == OpenBoundaries::buffer && ctx.dim != 1)
+    for (int f = 0; f < 2 * ctx.dim; ++f) {
+      const BoundaryType t = ctx.boundaries[static_cast<std::size_t>(f)].type;
+      if (t == BoundaryType::transmissive || t == BoundaryType::inlet || t == BoundaryType::outlet)
+        return std::pair{std::string("open_boundaries"),
+                         "open_boundaries = \"buffer\" is implemented in 1D only (run.dimension = " +
+                             std::to_string(ctx.dim) + " with an open face); valid here: \"ramp\""};
+    }
   const Lattice l = make_lattice(ctx.dim, ctx.bounds, s.particles);
   const Real h = s.h_over_dx * l.spacing[0];
   const Real radius = support * h;

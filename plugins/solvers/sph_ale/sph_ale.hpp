@@ -71,7 +71,7 @@ class SphAle final : public Domain, public ParticleCoupling {
         riemann_(std::move(riemann)),
         comm_(ctx.comm ? ctx.comm : serial_communicator()),
         stop_(ctx.stop_requested),
-        images_(mirrored_axes(ctx), face_planes(ctx.bounds)) {
+        images_(image_faces(ctx, s), face_planes(ctx.bounds), true) {
     // A stop during a long step (Context::stop_requested) ends the pair loops early; rhs()
     // then returns a failure and the run rolls the step back.
     scatter_.set_stop(stop_);
@@ -89,13 +89,14 @@ class SphAle final : public Domain, public ParticleCoupling {
       gravity_[d] = ctx.gravity[static_cast<std::size_t>(d)];
       v0_prescribed_[d] = s.transport_velocity[static_cast<std::size_t>(d)];
     }
-    // Faces near which particles do not follow the flow (see transport_ramp()).
+    // Faces near which particles do not follow the flow (see transport_ramp()), and the
+    // open faces with a particle buffer beyond them instead (§2.9, ADR 0011).
     for (int f = 0; f < 2 * D; ++f) {
-      const BoundaryType t = bc_[static_cast<std::size_t>(f)].type;
-      const bool open =
-          t == BoundaryType::transmissive || t == BoundaryType::inlet || t == BoundaryType::outlet;
-      buffered_[static_cast<std::size_t>(f)] =
-          t != BoundaryType::periodic && (s.transport == Transport::prescribed || open);
+      const auto fi = static_cast<std::size_t>(f);
+      const BoundaryType t = bc_[fi].type;
+      open_[fi] = has_buffer(s, t);
+      any_open_ = any_open_ || open_[fi];
+      buffered_[fi] = t != BoundaryType::periodic && !open_[fi] && (s.transport == Transport::prescribed || is_open(t));
     }
 
     const Lattice lat = make_lattice(D, bounds_, s.particles);
@@ -125,8 +126,13 @@ class SphAle final : public Domain, public ParticleCoupling {
       if (fluid_points.empty()) throw std::invalid_argument("sph-ale: the fluid regions hold no lattice point");
     }
     n_ = s.fluid.empty() ? lattice_points : fluid_points.size();
+    nf_ = n_;
     pts_.owned = n_;
     pts_.number(comm_->first_global_id(n_));
+    next_gid_ = pts_.gid.empty() ? comm_->first_global_id(0) : pts_.gid.back() + 1;
+    for (int d = 0; d < D; ++d) spacing_[d] = lat.spacing[d];
+    w0_ = w0;
+    buffer_width_ = 2.0 * radius_;
     state_.assign(n_ * (2 * D + 2), 0.0);
     for (std::size_t p = 0; p < n_; ++p) {
       const std::array<Real, 3> x = lattice_point(s.fluid.empty() ? p : fluid_points[p]);
@@ -138,16 +144,20 @@ class SphAle final : public Domain, public ParticleCoupling {
       state_[om() + p] = w0 * rho;
       for (int d = 0; d < D; ++d) state_[op() + p * D + d] = w0 * rho * v[d];
     }
+    if (any_open_) {
+      update_primitives(0.0);
+      (void)exchange_particles();  // the buffers' first particles (§2.9)
+    }
     state_changed(0.0);
   }
 
   // ---- Domain ---------------------------------------------------------------------------
   [[nodiscard]] std::string method() const override { return "sph"; }
-  [[nodiscard]] std::size_t points() const override { return n_; }
+  [[nodiscard]] std::size_t points() const override { return nf_; }
   [[nodiscard]] std::span<Real> state() override { return state_; }
 
-  void state_changed(Real /*t*/) override {
-    update_primitives();
+  void state_changed(Real t) override {
+    update_primitives(t);
     if (overlap_active_) {
       geometry_dirty_ = true;  // the coupling's set_overlap() comes before the next rhs
     } else {
@@ -205,7 +215,7 @@ class SphAle final : public Domain, public ParticleCoupling {
   /// Wraps positions back into the box along periodic axes (only between steps: inside
   /// a step the integrator combines positions linearly, which a jump by a period breaks).
   void end_step(Real t) override {
-    bool moved = false;
+    bool moved = any_open_ && exchange_particles();
     for (std::size_t i = 0; i < n_; ++i)
       for (int d = 0; d < D; ++d) {
         if (!periodic_[d]) continue;
@@ -222,12 +232,35 @@ class SphAle final : public Domain, public ParticleCoupling {
 
   /// The positions of the last neighbour search while its candidates are being reused:
   /// the pair order (hence every sum, to the last bit) depends on them.
+  /// With open-boundary buffers (§2.9) also the particle count, where the buffers begin,
+  /// the next global id and the particles' ids: [n, n_fluid, next id, ids (n), reference
+  /// positions (n D, or none)].
   [[nodiscard]] std::vector<Real> checkpoint_extra() const override {
-    if (!verlet_.valid()) return {};
-    return verlet_.reference();
+    if (!any_open_) {
+      if (!verlet_.valid()) return {};
+      return verlet_.reference();
+    }
+    std::vector<Real> e{static_cast<Real>(n_), static_cast<Real>(nf_), static_cast<Real>(next_gid_)};
+    for (std::size_t i = 0; i < n_; ++i) e.push_back(static_cast<Real>(pts_.gid[i]));
+    if (verlet_.valid()) e.insert(e.end(), verlet_.reference().begin(), verlet_.reference().end());
+    return e;
+  }
+
+  /// The checkpoint's particle count (open-boundary buffers change it during a run).
+  bool resize_for_restore(std::size_t values, std::span<const Real> extra) override {
+    if (!any_open_) return false;
+    if (extra.size() < 3) throw std::invalid_argument("sph-ale: checkpoint without the open-boundary particle count");
+    const auto n = static_cast<std::size_t>(extra[0]);
+    if (values != n * (2 * D + 2))
+      throw std::invalid_argument("sph-ale: checkpoint holds " + std::to_string(values) + " state values for " +
+                                  std::to_string(n) + " particles");
+    n_ = n;
+    state_.assign(values, 0.0);
+    return true;
   }
 
   void restore(Real t, std::span<const Real> extra) override {
+    if (any_open_) extra = restore_particles(extra);
     if (!extra.empty()) {
       if (extra.size() != n_ * D)
         throw std::invalid_argument("sph-ale: checkpoint holds " + std::to_string(extra.size()) +
@@ -237,7 +270,7 @@ class SphAle final : public Domain, public ParticleCoupling {
       const std::vector<Real> now(state_.begin(), state_.begin() + static_cast<std::ptrdiff_t>(n_ * D));
       std::copy(extra.begin(), extra.end(), state_.begin());
       verlet_.invalidate();
-      update_primitives();
+      update_primitives(t);
       build_geometry();
       std::copy(now.begin(), now.end(), state_.begin());
     } else {
@@ -247,18 +280,18 @@ class SphAle final : public Domain, public ParticleCoupling {
   }
 
   [[nodiscard]] Totals totals() const override {
-    Totals tot;
-    for (std::size_t i = 0; i < n_; ++i) tot.mass += state_[om() + i];
-    for (std::size_t i = 0; i < n_; ++i)
+    Totals tot;  // the fluid particles: the buffers are boundary data (§2.9)
+    for (std::size_t i = 0; i < nf_; ++i) tot.mass += state_[om() + i];
+    for (std::size_t i = 0; i < nf_; ++i)
       for (int d = 0; d < D; ++d) tot.momentum[static_cast<std::size_t>(d)] += state_[op() + i * D + d];
     return tot;
   }
 
-  [[nodiscard]] Samples samples() const override { return sample_range(0, n_); }
+  [[nodiscard]] Samples samples() const override { return sample_range(0, nf_); }
   [[nodiscard]] std::array<std::vector<Real>, 3> block_faces() const override { return {}; }  // points
 
   [[nodiscard]] Samples sample_range(std::size_t begin, std::size_t end) const override {
-    if (begin > end || end > n_) throw std::out_of_range("sph-ale: sample_range beyond the particles");
+    if (begin > end || end > nf_) throw std::out_of_range("sph-ale: sample_range beyond the particles");
     const std::size_t m_pts = end - begin;
     const auto at = [this](std::size_t i) { return state_.begin() + static_cast<std::ptrdiff_t>(i); };
     Samples s;
@@ -285,7 +318,7 @@ class SphAle final : public Domain, public ParticleCoupling {
         finite = finite && std::isfinite(state_[i * D + d]) && std::isfinite(state_[op() + i * D + d]);
       if (!finite) return failure(i, "non-finite state");
       for (int d = 0; d < D; ++d) {
-        if (periodic_[d]) continue;
+        if (periodic_[d] || i >= nf_) continue;  // buffer particles are beyond their face (§2.9)
         const Real x = state_[i * D + d];
         if (x < bounds_.lower[d] || x > bounds_.upper[d])
           return failure(i, std::string("particle left the box through the ") + "xyz"[d] +
@@ -302,20 +335,21 @@ class SphAle final : public Domain, public ParticleCoupling {
   [[nodiscard]] ParticleCoupling* particle_coupling() override { return this; }
 
   // ---- ParticleCoupling -------------------------------------------------------------------
-  [[nodiscard]] std::size_t count() const override { return n_; }
-  [[nodiscard]] std::span<const Real> positions() const override { return {state_.data(), n_ * D}; }
-  [[nodiscard]] std::span<const Real> volumes() const override { return {state_.data() + ow(), n_}; }
+  // The fluid particles [0, n_fluid): the buffers (§2.9) are not coupled.
+  [[nodiscard]] std::size_t count() const override { return nf_; }
+  [[nodiscard]] std::span<const Real> positions() const override { return {state_.data(), nf_ * D}; }
+  [[nodiscard]] std::span<const Real> volumes() const override { return {state_.data() + ow(), nf_}; }
   [[nodiscard]] std::span<const Real> smoothing_lengths() const override {
     // Filled on first use: only couplings ask, and h is one constant.
-    if (h_all_.size() != n_) h_all_.assign(n_, h_);
+    if (h_all_.size() != nf_) h_all_.assign(nf_, h_);
     return h_all_;
   }
-  [[nodiscard]] std::span<const Real> densities() const override { return {pts_.rho.data(), n_}; }
-  [[nodiscard]] std::span<const Real> velocities() const override { return {pts_.v.data(), n_ * D}; }
+  [[nodiscard]] std::span<const Real> densities() const override { return {pts_.rho.data(), nf_}; }
+  [[nodiscard]] std::span<const Real> velocities() const override { return {pts_.v.data(), nf_ * D}; }
   [[nodiscard]] const Kernel& kernel() const override { return *kernel_; }
 
   void set_overlap(Overlap o) override {
-    if (!o.w_bar.empty() && (o.w_bar.size() != n_ || o.x_bar.size() != n_ * D))
+    if (!o.w_bar.empty() && (o.w_bar.size() != nf_ || o.x_bar.size() != nf_ * D))
       throw std::invalid_argument("sph-ale: overlap w_bar/x_bar sizes do not match the particles");
     const std::size_t ne = o.cells.size();
     if (o.cells.x.size() != ne * D || o.cells.rho.size() != ne || o.cells.v.size() != ne * D)
@@ -380,6 +414,12 @@ class SphAle final : public Domain, public ParticleCoupling {
   [[nodiscard]] std::span<const Real> transport_velocities() const { return {pts_.v0.data(), n_ * D}; }
   /// The points as the pair loops see them (particles, ghosts, external points).
   [[nodiscard]] const layer::PointSet<D>& point_set() const { return pts_; }
+  /// §2.9: fluid particles [0, fluid_count()), then the open-boundary buffers' particles.
+  [[nodiscard]] std::size_t fluid_count() const { return nf_; }
+  [[nodiscard]] std::size_t buffer_count() const { return n_ - nf_; }
+  /// The global id the next created particle gets.
+  [[nodiscard]] std::uint64_t next_global_id() const { return next_gid_; }
+  [[nodiscard]] std::span<const std::uint64_t> global_ids() const { return pts_.gid; }
 
  private:
   using Rates = physics::Rates<D>;
@@ -459,10 +499,20 @@ class SphAle final : public Domain, public ParticleCoupling {
     }
   };
 
-  static std::array<bool, D> mirrored_axes(const Context& ctx) {
-    std::array<bool, D> m{};
-    for (int d = 0; d < D; ++d)
-      m[d] = ctx.boundaries[static_cast<std::size_t>(2 * d)].type != BoundaryType::periodic;
+  static bool is_open(BoundaryType t) {
+    return t == BoundaryType::transmissive || t == BoundaryType::inlet || t == BoundaryType::outlet;
+  }
+  /// §2.9: an open face of a Lagrangian domain with open_boundaries = "buffer".
+  static bool has_buffer(const Settings& s, BoundaryType t) {
+    return is_open(t) && s.open_boundaries == OpenBoundaries::buffer && s.transport == Transport::lagrangian;
+  }
+  /// Faces with mirror images: the non-periodic ones without a buffer.
+  static std::array<bool, 2 * D> image_faces(const Context& ctx, const Settings& s) {
+    std::array<bool, 2 * D> m{};
+    for (std::size_t f = 0; f < 2 * D; ++f) {
+      const BoundaryType t = ctx.boundaries[f].type;
+      m[f] = t != BoundaryType::periodic && !has_buffer(s, t);
+    }
     return m;
   }
   static std::array<Real, 2 * D> face_planes(const Box& b) {
@@ -547,8 +597,8 @@ class SphAle final : public Domain, public ParticleCoupling {
     }
   }
 
-  /// rho, v and v0 of the particles from the state.
-  void update_primitives() {
+  /// rho, v and v0 of the particles from the state; the buffers' from their faces (§2.9).
+  void update_primitives(Real t) {
     std::vector<Real>& prho = pts_.rho;
     std::vector<Real>& pv = pts_.v;
     std::vector<Real>& pv0 = pts_.v0;
@@ -579,6 +629,182 @@ class SphAle final : public Domain, public ParticleCoupling {
         }
         break;
     }
+    if (any_open_) buffer_states(t);
+  }
+
+  // ---- §2.9 open-boundary buffers -----------------------------------------------------------
+  /// The face whose buffer holds a particle at x (the first open face it lies beyond), or
+  /// -1: a fluid particle.
+  [[nodiscard]] int buffer_face_at(const Real* x) const {
+    for (int f = 0; f < 2 * D; ++f)
+      if (open_[static_cast<std::size_t>(f)] && physics::beyond_face(f, x[f / 2], images_.plane(f)) > 0) return f;
+    return -1;
+  }
+
+  /// docs/theory.md §2.9 and §1.5: the state of each open face's buffer, the boundary
+  /// state of the face (ghost_state) for the fluid particle nearest the face (the first in
+  /// index order at equal distance), and its tangential velocity; the buffer particles
+  /// take it, and move with it (v0 = v).
+  void buffer_states(Real t) {
+    std::vector<Real>& prho = pts_.rho;
+    std::vector<Real>& pv = pts_.v;
+    std::vector<Real>& pv0 = pts_.v0;
+    for (int f = 0; f < 2 * D; ++f) {
+      const auto fi = static_cast<std::size_t>(f);
+      if (!open_[fi]) continue;
+      const int d = f / 2;
+      std::size_t parent = nf_;
+      Real nearest = -std::numeric_limits<Real>::infinity();
+      for (std::size_t i = 0; i < nf_; ++i) {
+        const Real b = physics::beyond_face(f, state_[i * D + d], images_.plane(f));
+        if (b > nearest) nearest = b, parent = i;
+      }
+      Real rho_p = eos_.rho0, un_p = 0;
+      V v_p = V::Zero();
+      if (parent < nf_) {
+        rho_p = prho[parent];
+        v_p = Eigen::Map<const V>(&pv[parent * D]);
+        un_p = v_p[d];
+      }
+      Real rho_g = 0, un_g = 0;
+      ghost_state(bc_[fi], f, eos_, t, rho_p, un_p, rho_g, un_g);
+      buffer_rho_[fi] = rho_g;
+      buffer_v_[fi] = v_p;
+      buffer_v_[fi][d] = un_g;
+    }
+    for (std::size_t i = nf_; i < n_; ++i) {
+      const auto fi = static_cast<std::size_t>(buffer_face_[i - nf_]);
+      prho[i] = buffer_rho_[fi];
+      for (int d = 0; d < D; ++d) pv[i * D + d] = pv0[i * D + d] = buffer_v_[fi][d];
+    }
+  }
+
+  /// docs/theory.md §2.9, at the end of a step (serial, in index order, so the result does
+  /// not depend on the thread count): buffer particles now inside the box become fluid
+  /// with their buffer's state, fluid particles beyond an open face join its buffer,
+  /// buffer particles farther than the buffer width are removed, and each buffer gets new
+  /// particles one lattice spacing beyond its outermost one (or beyond the fluid particle
+  /// nearest the face) while they fall within the width. New particles take the face's
+  /// state and volume w0, and the next global ids. The order: fluid particles (old
+  /// order, then new ones), buffer particles (old order, then new ones). True if
+  /// anything changed (the neighbour list is then rebuilt).
+  bool exchange_particles() {
+    struct Source {
+      std::size_t old = 0;  // index of an existing particle, or
+      int created = -1;     // the face of a new particle at x
+      Real x[D] = {};
+      int face = -1;        // its buffer, -1: fluid
+    };
+    std::vector<Source> fluid, buffer;
+    bool changed = false;
+    for (std::size_t i = 0; i < n_; ++i) {
+      const int f = buffer_face_at(&state_[i * D]);
+      if (f < 0) {
+        if (i >= nf_) {  // entered the box: a fluid particle with its buffer's state
+          changed = true;
+          const Real m = state_[ow() + i] * pts_.rho[i];
+          state_[om() + i] = m;
+          for (int d = 0; d < D; ++d) state_[op() + i * D + d] = m * pts_.v[i * D + d];
+        }
+        fluid.push_back({.old = i, .face = -1});
+        continue;
+      }
+      changed = changed || i < nf_;
+      if (!physics::buffer_keeps(physics::beyond_face(f, state_[i * D + f / 2], images_.plane(f)), buffer_width_)) {
+        changed = true;  // removed
+        continue;
+      }
+      buffer.push_back({.old = i, .face = f});
+    }
+    std::size_t created = 0;
+    for (int f = 0; f < 2 * D; ++f) {
+      if (!open_[static_cast<std::size_t>(f)]) continue;
+      const int d = f / 2;
+      const Real plane = images_.plane(f);
+      const auto position = [&](const Source& q) { return q.created < 0 ? state_[q.old * D + d] : q.x[d]; };
+      // The anchor: the outermost particle of the buffer, else the fluid particle nearest the face.
+      std::optional<Real> anchor;
+      for (const Source& q : buffer)
+        if (q.face == f && (!anchor || physics::beyond_face(f, position(q), plane) > physics::beyond_face(f, *anchor, plane)))
+          anchor = position(q);
+      if (!anchor)
+        for (const Source& q : fluid)
+          if (!anchor || physics::beyond_face(f, position(q), plane) > physics::beyond_face(f, *anchor, plane))
+            anchor = position(q);
+      if (!anchor) continue;
+      for (;;) {
+        const Real x = physics::next_buffer_position(f, *anchor, spacing_[d]);
+        const Real b = physics::beyond_face(f, x, plane);
+        if (!physics::buffer_keeps(b, buffer_width_)) break;
+        Source q{.old = 0, .created = f, .face = b > 0 ? f : -1};
+        q.x[d] = x;
+        (b > 0 ? buffer : fluid).push_back(q);
+        anchor = x;
+        ++created;
+      }
+    }
+    if (!changed && created == 0) return false;
+
+    const std::size_t n = fluid.size() + buffer.size();
+    std::vector<Real> u(n * (2 * D + 2));
+    std::vector<std::uint64_t> gid(n);
+    buffer_face_.clear();
+    const std::size_t uw = n * D, um = n * D + n, up = n * D + 2 * n;
+    std::size_t k = 0;
+    for (const auto* list : {&fluid, &buffer})
+      for (const Source& q : *list) {
+        if (q.created < 0) {
+          const std::size_t i = q.old;
+          for (int d = 0; d < D; ++d) u[k * D + d] = state_[i * D + d];
+          u[uw + k] = state_[ow() + i];
+          u[um + k] = state_[om() + i];
+          for (int d = 0; d < D; ++d) u[up + k * D + d] = state_[op() + i * D + d];
+          gid[k] = pts_.gid[i];
+        } else {
+          const auto fi = static_cast<std::size_t>(q.created);
+          for (int d = 0; d < D; ++d) u[k * D + d] = q.x[d];
+          u[uw + k] = w0_;
+          gid[k] = next_gid_++;
+          u[um + k] = w0_ * buffer_rho_[fi];  // the buffer's state (as below)
+          for (int d = 0; d < D; ++d) u[up + k * D + d] = u[um + k] * buffer_v_[fi][d];
+        }
+        if (q.face >= 0) {
+          // A buffer particle carries its buffer's state (boundary data, not evolved).
+          const auto fi = static_cast<std::size_t>(q.face);
+          u[um + k] = u[uw + k] * buffer_rho_[fi];
+          for (int d = 0; d < D; ++d) u[up + k * D + d] = u[um + k] * buffer_v_[fi][d];
+          buffer_face_.push_back(q.face);
+        }
+        ++k;
+      }
+    n_ = n;
+    nf_ = fluid.size();
+    pts_.owned = n_;
+    pts_.gid = std::move(gid);
+    state_ = std::move(u);
+    verlet_.invalidate();
+    return true;
+  }
+
+  /// restore() with buffers: the particle count, ids and buffers of checkpoint_extra();
+  /// returns the rest (the reference positions, or nothing).
+  std::span<const Real> restore_particles(std::span<const Real> extra) {
+    if (extra.size() < 3 || static_cast<std::size_t>(extra[0]) != n_ ||
+        static_cast<std::size_t>(extra[1]) > n_ || extra.size() < 3 + n_)
+      throw std::invalid_argument("sph-ale: checkpoint's open-boundary particle data do not match its state");
+    nf_ = static_cast<std::size_t>(extra[1]);
+    next_gid_ = static_cast<std::uint64_t>(extra[2]);
+    pts_.owned = n_;
+    pts_.gid.resize(n_);
+    for (std::size_t i = 0; i < n_; ++i) pts_.gid[i] = static_cast<std::uint64_t>(extra[3 + i]);
+    buffer_face_.clear();
+    for (std::size_t i = nf_; i < n_; ++i) {
+      const int f = buffer_face_at(&state_[i * D]);
+      if (f < 0) throw std::invalid_argument("sph-ale: checkpoint has a buffer particle inside the box");
+      buffer_face_.push_back(f);
+    }
+    h_all_.clear();
+    return extra.subspan(3 + n_);
   }
 
   // ---- geometry: points, images, pairs, kernel gradients --------------------------------
@@ -599,9 +825,10 @@ class SphAle final : public Domain, public ParticleCoupling {
     px.resize(n_ * D);
     pvol.resize(n_);
     for (std::size_t i = 0; i < n_; ++i) {
-      const bool shifted = cut && overlap_.w_bar[i] > 0;
+      const bool coupled = cut && i < nf_;  // buffer particles are not coupled (§2.9)
+      const bool shifted = coupled && overlap_.w_bar[i] > 0;
       for (int d = 0; d < D; ++d) px[i * D + d] = shifted ? overlap_.x_bar[i * D + d] : state_[i * D + d];
-      pvol[i] = cut ? std::max<Real>(0.0, overlap_.w_bar[i]) : state_[ow() + i];
+      pvol[i] = coupled ? std::max<Real>(0.0, overlap_.w_bar[i]) : state_[ow() + i];
     }
     // The remote halo (particles of other ranks; none in a serial run) comes before the
     // images, which mirror it too.
@@ -1132,6 +1359,12 @@ class SphAle final : public Domain, public ParticleCoupling {
     layer::for_each_owned(n_, parallel_min, [&](std::size_t p) {
       physics::position_rate_and_gravity<D>(v0 + p * D, m[p], gravity_, dx + p * D, dp + p * D);
     });
+    // §2.9: buffer particles move with their buffer's velocity and keep their state.
+    for (std::size_t p = nf_; p < n_; ++p) {
+      dudt[ow() + p] = 0;
+      dudt[om() + p] = 0;
+      for (int d = 0; d < D; ++d) dp[p * D + d] = 0;
+    }
   }
 
   Settings set_;
@@ -1144,6 +1377,19 @@ class SphAle final : public Domain, public ParticleCoupling {
   std::array<BoundarySpec, 2 * D> bc_{};
   std::array<bool, D> periodic_{};
   std::array<bool, 2 * D> buffered_{};
+  // §2.9 open-boundary buffers: faces with one, the buffers' states (buffer_states()),
+  // their width, the lattice spacing and volume of new particles, where the buffers begin
+  // (particles [nf_, n_)), each buffer particle's face, and the next global id.
+  std::array<bool, 2 * D> open_{};
+  bool any_open_ = false;
+  std::array<Real, 2 * D> buffer_rho_{};
+  std::array<V, 2 * D> buffer_v_{};
+  Real buffer_width_ = 0;
+  std::array<Real, D> spacing_{};
+  Real w0_ = 0;
+  std::size_t nf_ = 0;
+  std::vector<int> buffer_face_;
+  std::uint64_t next_gid_ = 0;
   V gravity_ = V::Zero();
   V v0_prescribed_ = V::Zero();
   std::shared_ptr<const Kernel> kernel_;

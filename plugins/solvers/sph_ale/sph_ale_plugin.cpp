@@ -31,6 +31,13 @@ pelton::Schema sph_schema() {
            "non-periodic face (prescribed) v0 is blended to 0: zero within one kernel support of "
            "the face, full at two supports, so particles never leave the domain")
       .def(std::string("lagrangian"));
+  s.choice("open_boundaries", {"ramp", "buffer"},
+           "what lagrangian particles do at inlet, outlet and transmissive faces: ramp = v0 blended to 0 "
+           "near the face (see transport; mirror images beyond it), buffer = particles cross the face, "
+           "a buffer of particles two kernel supports deep beyond it carries the boundary state, and "
+           "particles are created and removed there (docs/theory.md §2.9; needs transport = "
+           "\"lagrangian\"; 1D only for now)")
+      .def(std::string("ramp"));
   s.reals("transport_velocity",
           "constant transport velocity v0 (m/s, one entry per dimension); required with "
           "transport = \"prescribed\" and an error with any other transport")
@@ -77,6 +84,8 @@ Settings settings_of(const pelton::Params& p) {
   s.h_over_dx = k.has("h_over_dx") ? k.real("h_over_dx") : 2.0;
   s.limiter = pelton::limiter_from_string(p.string("limiter")).value_or(pelton::Limiter::minmod);
   s.renormalise = p.boolean("renormalise");
+  s.open_boundaries =
+      p.string("open_boundaries") == "buffer" ? pelton::sph::OpenBoundaries::buffer : pelton::sph::OpenBoundaries::ramp;
   for (const pelton::Params& r : p.tables("fluid")) {
     pelton::Box b;
     const auto lo = r.reals("lower"), hi = r.reals("upper");

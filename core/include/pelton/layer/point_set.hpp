@@ -10,7 +10,10 @@
 // - owned: the points this rank integrates (SPH particles). Each has a global id, set
 //   once and carried with the point: a re-sort or an MPI migration moves the id with the
 //   point's data, so anything keyed by id (checkpoints, output order, ordered sums)
-//   survives it.
+//   survives it. The owned count may change between steps: a solver with open-boundary
+//   buffers (docs/adr/0011-sph-open-boundaries.md) removes points and appends new ones,
+//   whose ids it counts on from a counter of its state (never reused, never a function
+//   of the thread count).
 // - remote halo: copies of points owned by other ranks, filled by
 //   Communicator::exchange() along `remote` (always empty in a serial run).
 // - boundary images: mirror images across non-periodic faces (wall/open-boundary ghost
@@ -90,7 +93,13 @@ class MirrorImages {
   };
 
   /// mirrored[d]: axis d has images (non-periodic); planes: the faces' coordinates.
-  MirrorImages(std::array<bool, D> mirrored, std::array<Real, 2 * D> planes) : mirrored_(mirrored), planes_(planes) {}
+  MirrorImages(std::array<bool, D> mirrored, std::array<Real, 2 * D> planes) : planes_(planes) {
+    for (int f = 0; f < 2 * D; ++f) faces_[static_cast<std::size_t>(f)] = mirrored[static_cast<std::size_t>(f / 2)];
+  }
+  /// Face by face: faces[f] false leaves face f without images (an open face whose
+  /// neighbours beyond it are particles of the solver's own, e.g. an open-boundary buffer).
+  MirrorImages(std::array<bool, 2 * D> faces, std::array<Real, 2 * D> planes, bool /*by_face*/)
+      : faces_(faces), planes_(planes) {}
 
   /// New images of the points [0, pts.images_begin()) into pts (x and volume are appended;
   /// pts.images counts them; the external range must be empty).
@@ -98,10 +107,10 @@ class MirrorImages {
     images_.clear();
     const std::size_t first = pts.images_begin();
     for (int d = 0; d < D; ++d) {
-      if (!mirrored_[d]) continue;
       const std::size_t candidates = first + images_.size();
       for (int side = 0; side < 2; ++side) {
         const int face = 2 * d + side;
+        if (!faces_[static_cast<std::size_t>(face)]) continue;
         const Real plane = planes_[static_cast<std::size_t>(face)];
         for (std::size_t p = 0; p < candidates; ++p) {
           const Real xd = pts.x[p * D + d];
@@ -143,7 +152,7 @@ class MirrorImages {
     pts.volume[q] = pts.volume[p];
   }
 
-  std::array<bool, D> mirrored_;
+  std::array<bool, 2 * D> faces_{};
   std::array<Real, 2 * D> planes_;
   std::vector<Image> images_;
 };
