@@ -7,6 +7,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
@@ -218,6 +219,29 @@ TEST(VtkRun, TwoDimensionalChannelReadsBackWithPaddedVectors) {
   EXPECT_TRUE(fs::is_regular_file(dir / "out" / "sph_final.vtp"));
   EXPECT_TRUE(fs::is_regular_file(dir / "out" / "sph_0000.vtp"));
   expect_reads_back(dir / "out");
+  fs::remove_all(dir);
+}
+
+// Open-boundary buffers (docs/theory.md §2.9): particles flow in through xmin, so every
+// snapshot has more particles than the one before; each VTK file and CSV has its own
+// count, and VTK's readers find the CSVs' values in them.
+TEST(VtkRun, SnapshotsOfAGrowingParticleCountReadBackWithVtk) {
+  REQUIRE_PYTHON_VTK();
+  const auto dir = temp_dir("growing");
+  const auto r = run_cmd("run " + kScenes +
+                         "shock_tube_sph.toml --no-progress --set run.end_time=1e-4 --set run.output_every=2e-5 "
+                         "--set output.vtk=true --set domains.sph.open_boundaries=buffer "
+                         "--set 'initial.left={ rho = 1100.0, u = 300.0 }' "
+                         "--set 'initial.right={ rho = 1000.0, u = 0.0 }' --output " + dir.string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  std::size_t last = 0;
+  for (const char* f : {"profile_0000.csv", "profile_0001.csv", "profile_0002.csv", "profile_0003.csv"}) {
+    const std::string text = slurp(dir / f);
+    const auto rows = static_cast<std::size_t>(std::count(text.begin(), text.end(), '\n')) - 1;
+    EXPECT_GT(rows, last) << f;  // 1006, 1012, 1018, 1024 measured
+    last = rows;
+  }
+  expect_reads_back(dir);
   fs::remove_all(dir);
 }
 

@@ -8,6 +8,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <set>
 #include <vector>
@@ -215,6 +216,85 @@ TEST(SphOpenBuffers, OneAndTwoThreadsGiveTheSameBitsAndIds) {
   EXPECT_EQ(out[0].state, out[1].state);
   EXPECT_EQ(out[0].extra, out[1].extra);
   EXPECT_EQ(ids[0], ids[1]);
+}
+
+// 2D (docs/theory.md §2.9, the buffers column by column along the face): a uniform flow
+// at 500 m/s along x through an inlet and an outlet, y periodic or between walls, for
+// 10 flow-through times: uniform to 1e-6, the particle count within one layer (16
+// particles along the face) of the lattice's.
+TEST(SphOpenBuffers, UniformFlowThroughInletAndOutletStaysUniformIn2D) {
+  for (BoundaryType side : {BoundaryType::periodic, BoundaryType::wall}) {
+    Problem su;
+    su.dim = 2;
+    su.upper = {1.0, 0.4, 1.0};
+    su.faces = all(side);
+    su.faces[0] = BoundaryType::inlet;
+    su.faces[1] = BoundaryType::outlet;
+    su.initial = [](const Real*, Real& rho, Real* v) {
+      rho = 1000.0;
+      v[0] = 500.0;
+      v[1] = 0.0;
+    };
+    pelton::Context ctx = make_context(su);
+    ctx.boundaries[0].u = 500.0;
+    auto d = make_domain<2>(ctx, buffered(40));  // 40 x 16
+    const std::size_t n0 = d->fluid_count();
+    ASSERT_EQ(n0, 640u);
+    Runner r{d.get()};
+    Real max_du = 0, max_v = 0, max_drho = 0;
+    std::size_t lo = n0, hi = n0;
+    for (int k = 1; k <= 20; ++k) {
+      ASSERT_FALSE(r.run_to(10.0 / 500.0 * k / 20.0));
+      const pelton::Samples s = d->samples();
+      for (std::size_t i = 0; i < s.size(); ++i) {
+        max_du = std::max(max_du, std::abs(s.v[i * 2] - 500.0) / 500.0);
+        max_v = std::max(max_v, std::abs(s.v[i * 2 + 1]) / 500.0);
+        max_drho = std::max(max_drho, std::abs(s.rho[i] - 1000.0) / 1000.0);
+      }
+      lo = std::min(lo, d->fluid_count());
+      hi = std::max(hi, d->fluid_count());
+    }
+    EXPECT_LT(max_du, 1e-6) << (side == BoundaryType::wall ? "walls" : "periodic");
+    EXPECT_LT(max_v, 1e-6);
+    EXPECT_LT(max_drho, 1e-6);
+    EXPECT_GE(lo, n0 - 16);  // one layer of 16 particles along the face
+    EXPECT_LE(hi, n0 + 16);
+    EXPECT_GT(d->next_global_id(), 10u * 640u);  // ten times the lattice came in
+  }
+}
+
+// docs/theory.md §2.10: two rarefactions at -+100 m/s (exact p* = -0.42 B) through
+// transmissive faces with buffers, 1000 particles, t = 1e-4. Lagrangian particles without
+// shifting clump and separate in the tension (L1(rho) 14.5 measured); with shifting = 0.2
+// the error is of the order of FV alone at the same spacing (0.21 with shock_tube_fv.toml,
+// 1000 cells; measured here 0.34 through the plugins).
+Real two_rarefaction_l1(const pelton::Samples& s, Real t) {
+  const auto ex = pelton::ExactRiemann::solve(water(), {1000.0, -100.0}, {1000.0, 100.0});
+  Real e = 0, wsum = 0;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    e += s.weight[i] * std::abs(s.rho[i] - ex->sample((s.x[i] - 0.5) / t).rho);
+    wsum += s.weight[i];
+  }
+  return e / wsum;
+}
+
+TEST(SphShifting, TwoRarefactionsHaveAnErrorOfTheOrderOfFvWithShifting) {
+  const pelton::InitialState apart = [](const Real* x, Real& rho, Real* v) {
+    rho = 1000.0;
+    v[0] = x[0] < 0.5 ? -100.0 : 100.0;
+  };
+  const Real t_end = 1.0e-4;
+  std::array<Real, 2> l1{};
+  for (int k = 0; k < 2; ++k) {
+    Settings s = buffered(1000);
+    s.shifting = k == 0 ? 0.0 : 0.2;
+    auto d = make_domain<1>(open_context(BoundaryType::transmissive, BoundaryType::transmissive, apart), s);
+    Runner r{d.get()};
+    ASSERT_FALSE(r.run_to(t_end));
+    l1[static_cast<std::size_t>(k)] = two_rarefaction_l1(d->samples(), t_end);
+  }
+  EXPECT_GT(l1[0], 5.0) << "without shifting";  // the tensile instability (documents it)
+  EXPECT_LT(l1[1], 0.5) << "with shifting";
 }
 
 }  // namespace

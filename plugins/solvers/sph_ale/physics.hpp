@@ -60,6 +60,23 @@ inline Real next_buffer_position(int face, Real anchor, Real spacing) {
   return (face % 2) ? anchor + spacing : anchor - spacing;
 }
 
+// ---- §2.10 shifting transport velocity ------------------------------------------------------
+
+/// docs/theory.md §2.10: the term of neighbour j in the kernel-sum gradient of i,
+///     grad C_i = sum_j vol_j gradW_ij,   gradW_ij = g n
+template <int D>
+PELTON_ALWAYS_INLINE inline V<D> kernel_sum_gradient_term(Real vol_j, Real g, const Eigen::Map<const V<D>>& n) {
+  return (vol_j * g) * n;
+}
+
+/// docs/theory.md §2.10: the shifting velocity added to the Lagrangian v0,
+///     dv0_i = -beta h c_i grad C_i
+/// (away from where particles cluster; zero on a regular lattice).
+template <int D>
+inline V<D> shifting_velocity(Real beta, Real h, Real c, const Eigen::Map<const V<D>>& grad_c) {
+  return (-beta * h * c) * grad_c;
+}
+
 // ---- §5.1 MUSCL reconstruction to the pair midpoint (§2.5 step 2) -----------------------------
 
 template <Limiter L>

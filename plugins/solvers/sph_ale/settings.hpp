@@ -41,6 +41,9 @@ struct Settings {
   /// inside one of them get a particle, the rest of the box is empty. Empty: the whole box.
   std::vector<Box> fluid;
   OpenBoundaries open_boundaries = OpenBoundaries::ramp;
+  /// docs/theory.md §2.10: shifting transport velocity -beta h c grad C added to the
+  /// Lagrangian v0 (0: none).
+  Real shifting = 0;
 };
 
 /// Initial particle lattice: `particles` along x (spacing dx = Lx / particles); along the
@@ -119,14 +122,14 @@ inline std::optional<std::pair<std::string, std::string>> validate(const Setting
                      std::string("open_boundaries = \"buffer\" moves particles through open faces and needs "
                                  "transport = \"lagrangian\"; valid: \"ramp\" (any transport) or transport = "
                                  "\"lagrangian\"")};
-  if (s.open_boundaries == OpenBoundaries::buffer && ctx.dim != 1)
-    for (int f = 0; f < 2 * ctx.dim; ++f) {
-      const BoundaryType t = ctx.boundaries[static_cast<std::size_t>(f)].type;
-      if (t == BoundaryType::transmissive || t == BoundaryType::inlet || t == BoundaryType::outlet)
-        return std::pair{std::string("open_boundaries"),
-                         "open_boundaries = \"buffer\" is implemented in 1D only (run.dimension = " +
-                             std::to_string(ctx.dim) + " with an open face); valid here: \"ramp\""};
-    }
+  if (s.shifting > 0 && s.transport != Transport::lagrangian)
+    return std::pair{std::string("shifting"),
+                     std::string("shifting is added to the lagrangian transport velocity and needs transport = "
+                                 "\"lagrangian\"; valid: shifting = 0 with any other transport")};
+  if (s.shifting > 0 && !s.fluid.empty())
+    return std::pair{std::string("shifting"),
+                     std::string("shifting would push particles through a free surface (fluid blocks: the kernel "
+                                 "sum is truncated there); valid: shifting = 0 with fluid blocks")};
   const Lattice l = make_lattice(ctx.dim, ctx.bounds, s.particles);
   const Real h = s.h_over_dx * l.spacing[0];
   const Real radius = support * h;

@@ -9,8 +9,10 @@
 // What is where (docs/adr/0008-core-point-and-mesh-layer.md):
 // - the equations: physics.hpp, one function per term, citing theory.md;
 // - the points, pairs and loops: the core's point layer (pelton/layer/). The points are a
-//   layer::PointSet: the particles (owned, with global ids), then their mirror images
-//   across non-periodic faces (layer::MirrorImages, the ghost particles), then external
+//   layer::PointSet: the particles (owned, with global ids: the fluid particles, then,
+//   with open_boundaries = "buffer", the particles of the open faces' buffers, theory
+//   §2.9, whose count changes at step ends), then their mirror images across
+//   non-periodic faces without a buffer (layer::MirrorImages, the ghost particles), then external
 //   points (FV cells in a coupling overlap); images and external points are the halo,
 //   neighbours only. The pair list (each pair i < j once, sorted by i) is a
 //   layer::VerletPairs (cell search with a skin, reused while particles move less than
@@ -130,7 +132,7 @@ class SphAle final : public Domain, public ParticleCoupling {
     pts_.owned = n_;
     pts_.number(comm_->first_global_id(n_));
     next_gid_ = pts_.gid.empty() ? comm_->first_global_id(0) : pts_.gid.back() + 1;
-    for (int d = 0; d < D; ++d) spacing_[d] = lat.spacing[d];
+    for (int d = 0; d < D; ++d) spacing_[d] = lat.spacing[d], count_[d] = lat.count[d];
     w0_ = w0;
     buffer_width_ = 2.0 * radius_;
     state_.assign(n_ * (2 * D + 2), 0.0);
@@ -172,6 +174,7 @@ class SphAle final : public Domain, public ParticleCoupling {
     pts_.exchange(*comm_, pts_.rho, 1);  // remote halo (none in a serial run)
     pts_.exchange(*comm_, pts_.v, D);
     pts_.exchange(*comm_, pts_.v0, D);
+    if (set_.shifting > 0) shifting_velocities();
     ghost_states(t);
     if (set_.limiter != Limiter::none) gradients();
     if (grad_scatter_.stopped() || stop_requested()) return failure(0, "stopped at a stop request");
@@ -207,7 +210,8 @@ class SphAle final : public Domain, public ParticleCoupling {
         const Real e = v[i * D + d] - v0[i * D + d];
         rel2 += e * e;
       }
-      smax = std::max(smax, physics::signal_speed(c, rel2));
+      // §2.10: the shift (at most about beta c) is added to v0 in rhs(): bounded here.
+      smax = std::max(smax, physics::signal_speed(c * (1.0 + set_.shifting), rel2));
     }
     return smax > 0 ? cfl * h_ / smax : std::numeric_limits<Real>::infinity();
   }
@@ -632,6 +636,30 @@ class SphAle final : public Domain, public ParticleCoupling {
     if (any_open_) buffer_states(t);
   }
 
+  /// docs/theory.md §2.10: the shifting part of the transport velocity of the fluid
+  /// particles, added to v0 (times the ramp of §2.4): -beta h c_i grad C_i, with the
+  /// kernel-sum gradient grad C_i = sum_j vol_j gradW_ij over the particles, the remote
+  /// halo and the images (not the external points). One serial pass over the pair list,
+  /// in its order: the same sums for any thread count.
+  void shifting_velocities() {
+    grad_c_.assign(n_ * D, 0.0);
+    const std::size_t n_solid = pts_.solid();
+    const Real* vol = pts_.volume.data();
+    for (std::size_t k = 0; k < pairs_.size(); ++k) {
+      const std::size_t i = pairs_.i[k], j = pairs_.j[k];
+      if (j >= n_solid) continue;
+      const Eigen::Map<const V> n(&pairs_.dx[k * D]);
+      Eigen::Map<V>(&grad_c_[i * D]) += physics::kernel_sum_gradient_term<D>(vol[j], g_[k], n);
+      if (j < n_) Eigen::Map<V>(&grad_c_[j * D]) -= physics::kernel_sum_gradient_term<D>(vol[i], g_[k], n);
+    }
+    for (std::size_t i = 0; i < nf_; ++i) {
+      const Real a = transport_ramp(state_.data() + i * D);
+      Eigen::Map<V>(&pts_.v0[i * D]) +=
+          a * physics::shifting_velocity<D>(set_.shifting, h_, eos_.sound_speed(pts_.rho[i]),
+                                            Eigen::Map<const V>(&grad_c_[i * D]));
+    }
+  }
+
   // ---- §2.9 open-boundary buffers -----------------------------------------------------------
   /// The face whose buffer holds a particle at x (the first open face it lies beyond), or
   /// -1: a fluid particle.
@@ -641,10 +669,32 @@ class SphAle final : public Domain, public ParticleCoupling {
     return -1;
   }
 
-  /// docs/theory.md §2.9 and §1.5: the state of each open face's buffer, the boundary
-  /// state of the face (ghost_state) for the fluid particle nearest the face (the first in
-  /// index order at equal distance), and its tangential velocity; the buffer particles
-  /// take it, and move with it (v0 = v).
+  /// §2.9: the lattice column of face f (the lattice cells along the face's tangential
+  /// axes, x fastest) that holds x; 0 in 1D.
+  [[nodiscard]] std::size_t column_of(int f, const Real* x) const {
+    std::size_t c = 0, stride = 1;
+    for (int e = 0; e < D; ++e) {
+      if (e == f / 2) continue;
+      const auto count = static_cast<std::size_t>(count_[e]);
+      const Real k = std::floor((x[e] - bounds_.lower[e]) / spacing_[e]);
+      const std::size_t ke = k < 0 ? 0 : std::min(count - 1, static_cast<std::size_t>(k));
+      c += ke * stride;
+      stride *= count;
+    }
+    return c;
+  }
+  [[nodiscard]] std::size_t columns(int f) const {
+    std::size_t n = 1;
+    for (int e = 0; e < D; ++e)
+      if (e != f / 2) n *= static_cast<std::size_t>(count_[e]);
+    return n;
+  }
+
+  /// docs/theory.md §2.9 and §1.5: the state of each open face's buffer, column by column
+  /// of the lattice along the face: the boundary state of the face (ghost_state) for the
+  /// fluid particle of the column nearest the face (the first in index order at equal
+  /// distance), with its tangential velocity. The buffer particles of the column take it
+  /// and move with it (v0 = v). Columns without a fluid particle take rho0 at rest.
   void buffer_states(Real t) {
     std::vector<Real>& prho = pts_.rho;
     std::vector<Real>& pv = pts_.v;
@@ -653,29 +703,37 @@ class SphAle final : public Domain, public ParticleCoupling {
       const auto fi = static_cast<std::size_t>(f);
       if (!open_[fi]) continue;
       const int d = f / 2;
-      std::size_t parent = nf_;
-      Real nearest = -std::numeric_limits<Real>::infinity();
+      const std::size_t nc = columns(f);
+      std::vector<std::size_t> parent(nc, nf_);
+      std::vector<Real> nearest(nc, -std::numeric_limits<Real>::infinity());
       for (std::size_t i = 0; i < nf_; ++i) {
+        const std::size_t c = column_of(f, &state_[i * D]);
         const Real b = physics::beyond_face(f, state_[i * D + d], images_.plane(f));
-        if (b > nearest) nearest = b, parent = i;
+        if (b > nearest[c]) nearest[c] = b, parent[c] = i;
       }
-      Real rho_p = eos_.rho0, un_p = 0;
-      V v_p = V::Zero();
-      if (parent < nf_) {
-        rho_p = prho[parent];
-        v_p = Eigen::Map<const V>(&pv[parent * D]);
-        un_p = v_p[d];
+      buffer_rho_[fi].resize(nc);
+      buffer_v_[fi].resize(nc * D);
+      for (std::size_t c = 0; c < nc; ++c) {
+        Real rho_p = eos_.rho0, un_p = 0;
+        V v_p = V::Zero();
+        if (parent[c] < nf_) {
+          rho_p = prho[parent[c]];
+          v_p = Eigen::Map<const V>(&pv[parent[c] * D]);
+          un_p = v_p[d];
+        }
+        Real rho_g = 0, un_g = 0;
+        ghost_state(bc_[fi], f, eos_, t, rho_p, un_p, rho_g, un_g);
+        v_p[d] = un_g;
+        buffer_rho_[fi][c] = rho_g;
+        physics::vec<D>(&buffer_v_[fi][c * D]) = v_p;
       }
-      Real rho_g = 0, un_g = 0;
-      ghost_state(bc_[fi], f, eos_, t, rho_p, un_p, rho_g, un_g);
-      buffer_rho_[fi] = rho_g;
-      buffer_v_[fi] = v_p;
-      buffer_v_[fi][d] = un_g;
     }
     for (std::size_t i = nf_; i < n_; ++i) {
-      const auto fi = static_cast<std::size_t>(buffer_face_[i - nf_]);
-      prho[i] = buffer_rho_[fi];
-      for (int d = 0; d < D; ++d) pv[i * D + d] = pv0[i * D + d] = buffer_v_[fi][d];
+      const int f = buffer_face_[i - nf_];
+      const auto fi = static_cast<std::size_t>(f);
+      const std::size_t c = column_of(f, &state_[i * D]);
+      prho[i] = buffer_rho_[fi][c];
+      for (int d = 0; d < D; ++d) pv[i * D + d] = pv0[i * D + d] = buffer_v_[fi][c * D + d];
     }
   }
 
@@ -721,27 +779,42 @@ class SphAle final : public Domain, public ParticleCoupling {
       if (!open_[static_cast<std::size_t>(f)]) continue;
       const int d = f / 2;
       const Real plane = images_.plane(f);
-      const auto position = [&](const Source& q) { return q.created < 0 ? state_[q.old * D + d] : q.x[d]; };
-      // The anchor: the outermost particle of the buffer, else the fluid particle nearest the face.
-      std::optional<Real> anchor;
-      for (const Source& q : buffer)
-        if (q.face == f && (!anchor || physics::beyond_face(f, position(q), plane) > physics::beyond_face(f, *anchor, plane)))
-          anchor = position(q);
-      if (!anchor)
-        for (const Source& q : fluid)
-          if (!anchor || physics::beyond_face(f, position(q), plane) > physics::beyond_face(f, *anchor, plane))
-            anchor = position(q);
-      if (!anchor) continue;
-      for (;;) {
-        const Real x = physics::next_buffer_position(f, *anchor, spacing_[d]);
-        const Real b = physics::beyond_face(f, x, plane);
-        if (!physics::buffer_keeps(b, buffer_width_)) break;
-        Source q{.old = 0, .created = f, .face = b > 0 ? f : -1};
-        q.x[d] = x;
-        (b > 0 ? buffer : fluid).push_back(q);
-        anchor = x;
-        ++created;
+      const auto coords = [&](const Source& q) { return q.created < 0 ? &state_[q.old * D] : q.x; };
+      // Per lattice column along the face, the anchor: the outermost particle of the
+      // buffer, else the fluid particle nearest the face.
+      const std::size_t nc = columns(f);
+      std::vector<const Source*> anchor(nc, nullptr);
+      const auto farther = [&](const Source& q, const Source* a) {
+        return !a || physics::beyond_face(f, coords(q)[d], plane) > physics::beyond_face(f, coords(*a)[d], plane);
+      };
+      for (const Source& q : buffer) {
+        if (q.face != f) continue;
+        const std::size_t c = column_of(f, coords(q));
+        if (farther(q, anchor[c])) anchor[c] = &q;
       }
+      std::vector<const Source*> nearest(nc, nullptr);
+      for (const Source& q : fluid) {
+        const std::size_t c = column_of(f, coords(q));
+        if (!anchor[c] && farther(q, nearest[c])) nearest[c] = &q;
+      }
+      std::vector<Source> made;
+      for (std::size_t c = 0; c < nc; ++c) {
+        const Source* a = anchor[c] ? anchor[c] : nearest[c];
+        if (!a) continue;  // a column without particles gets none
+        Real x[D];
+        for (int e = 0; e < D; ++e) x[e] = coords(*a)[e];
+        for (;;) {
+          x[d] = physics::next_buffer_position(f, x[d], spacing_[d]);
+          const Real b = physics::beyond_face(f, x[d], plane);
+          if (!physics::buffer_keeps(b, buffer_width_)) break;
+          Source q{.old = 0, .created = f, .face = b > 0 ? f : -1};
+          for (int e = 0; e < D; ++e) q.x[e] = x[e];
+          made.push_back(q);
+        }
+      }
+      // Appended after the anchors were used (the anchors point into the lists).
+      for (const Source& q : made) (q.face >= 0 ? buffer : fluid).push_back(q);
+      created += made.size();
     }
     if (!changed && created == 0) return false;
 
@@ -762,17 +835,19 @@ class SphAle final : public Domain, public ParticleCoupling {
           gid[k] = pts_.gid[i];
         } else {
           const auto fi = static_cast<std::size_t>(q.created);
+          const std::size_t c = column_of(q.created, q.x);
           for (int d = 0; d < D; ++d) u[k * D + d] = q.x[d];
           u[uw + k] = w0_;
           gid[k] = next_gid_++;
-          u[um + k] = w0_ * buffer_rho_[fi];  // the buffer's state (as below)
-          for (int d = 0; d < D; ++d) u[up + k * D + d] = u[um + k] * buffer_v_[fi][d];
+          u[um + k] = w0_ * buffer_rho_[fi][c];  // the buffer's state (as below)
+          for (int d = 0; d < D; ++d) u[up + k * D + d] = u[um + k] * buffer_v_[fi][c * D + d];
         }
         if (q.face >= 0) {
           // A buffer particle carries its buffer's state (boundary data, not evolved).
           const auto fi = static_cast<std::size_t>(q.face);
-          u[um + k] = u[uw + k] * buffer_rho_[fi];
-          for (int d = 0; d < D; ++d) u[up + k * D + d] = u[um + k] * buffer_v_[fi][d];
+          const std::size_t c = column_of(q.face, &u[k * D]);
+          u[um + k] = u[uw + k] * buffer_rho_[fi][c];
+          for (int d = 0; d < D; ++d) u[up + k * D + d] = u[um + k] * buffer_v_[fi][c * D + d];
           buffer_face_.push_back(q.face);
         }
         ++k;
@@ -1382,8 +1457,9 @@ class SphAle final : public Domain, public ParticleCoupling {
   // (particles [nf_, n_)), each buffer particle's face, and the next global id.
   std::array<bool, 2 * D> open_{};
   bool any_open_ = false;
-  std::array<Real, 2 * D> buffer_rho_{};
-  std::array<V, 2 * D> buffer_v_{};
+  std::array<std::vector<Real>, 2 * D> buffer_rho_{};  // per lattice column of the face
+  std::array<std::vector<Real>, 2 * D> buffer_v_{};    // D per column
+  std::array<Index, D> count_{};
   Real buffer_width_ = 0;
   std::array<Real, D> spacing_{};
   Real w0_ = 0;
@@ -1417,6 +1493,7 @@ class SphAle final : public Domain, public ParticleCoupling {
   // Per-point derived fields of the physics.
   std::vector<Real> grho_, gvel_, lmat_;
   std::vector<Real> pown_;  // see mark_touched()
+  std::vector<Real> grad_c_;  // kernel-sum gradients, shifting_velocities()
 
   Overlap overlap_;
   bool overlap_active_ = false;

@@ -36,8 +36,16 @@ pelton::Schema sph_schema() {
            "near the face (see transport; mirror images beyond it), buffer = particles cross the face, "
            "a buffer of particles two kernel supports deep beyond it carries the boundary state, and "
            "particles are created and removed there (docs/theory.md §2.9; needs transport = "
-           "\"lagrangian\"; 1D only for now)")
+           "\"lagrangian\")")
       .def(std::string("ramp"));
+  s.real("shifting",
+         "lagrangian only: shifting transport velocity -shifting h c grad C added to v0 (grad C: "
+         "gradient of the kernel sum sum_j w_j W_ij), which moves particles away from where they "
+         "cluster and keeps them ordered in strong tension (two rarefactions); the ALE equations "
+         "hold for any v0 (docs/theory.md §2.10). 0 = none; 0.2 was measured to work; not with "
+         "fluid blocks (free surfaces)")
+      .def(0.0)
+      .range(0.0, 1.0);
   s.reals("transport_velocity",
           "constant transport velocity v0 (m/s, one entry per dimension); required with "
           "transport = \"prescribed\" and an error with any other transport")
@@ -84,6 +92,7 @@ Settings settings_of(const pelton::Params& p) {
   s.h_over_dx = k.has("h_over_dx") ? k.real("h_over_dx") : 2.0;
   s.limiter = pelton::limiter_from_string(p.string("limiter")).value_or(pelton::Limiter::minmod);
   s.renormalise = p.boolean("renormalise");
+  s.shifting = p.real("shifting");
   s.open_boundaries =
       p.string("open_boundaries") == "buffer" ? pelton::sph::OpenBoundaries::buffer : pelton::sph::OpenBoundaries::ramp;
   for (const pelton::Params& r : p.tables("fluid")) {
