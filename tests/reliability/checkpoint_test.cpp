@@ -97,16 +97,23 @@ INSTANTIATE_TEST_SUITE_P(
                       // Periodic, Lagrangian: the Verlet candidate list is reused across
                       // steps, so the restart must rebuild it where it was built.
                       Case{"SphPeriodicVerletReuse", "acoustic_wave_sph.toml", {"run.end_time=3.0e-4"}},
-                      // Open-boundary buffers: particles created and removed before and
-                      // after the checkpoint, so the restart changes the particle count.
+                      // Open-boundary buffers: particles come in at 300 m/s and leave at
+                      // 100 m/s (created and removed before and after the checkpoint), so
+                      // the restart changes the particle count.
                       Case{"SphOpenBuffersCreateAndRemove",
                            "shock_tube_sph.toml",
                            {"run.end_time=6.0e-5", "domains.sph.open_boundaries=\"buffer\"",
-                            "initial.left={ rho = 1100.0, u = 300.0 }", "initial.right={ rho = 1000.0, u = 300.0 }"}},
+                            "initial.left={ rho = 1100.0, u = 300.0 }", "initial.right={ rho = 1000.0, u = 100.0 }"}},
                       Case{"SphOpenBuffers2D",
                            "shock_tube_2d_sph.toml",
                            {"run.end_time=6.0e-5", "domains.sph.particles=100", "domains.sph.open_boundaries=\"buffer\"",
-                            "initial.left={ rho = 1100.0, u = 300.0 }", "initial.right={ rho = 1000.0, u = 300.0 }"}},
+                            "initial.left={ rho = 1100.0, u = 300.0 }", "initial.right={ rho = 1000.0, u = 100.0 }"}},
+                      // The coupling re-tags a particle count that changed (its restore
+                      // checks the count against the restored domain's).
+                      Case{"CoupledOpenBuffers",
+                           "shock_tube_coupled.toml",
+                           {"run.end_time=6.0e-5", "domains.sph.open_boundaries=\"buffer\"",
+                            "initial.left={ rho = 1100.0, u = 300.0 }", "initial.right={ rho = 1000.0, u = 100.0 }"}},
                       Case{"FvShockTube", "shock_tube_fv.toml", {}},
                       Case{"CoupledSubcycleMls", "shock_tube_coupled.toml", {}},
                       Case{"CoupledGlobalShepard",

@@ -158,6 +158,22 @@ TEST_F(SphPlugin, SinusoidalInletWithOpenOutletKeepsItsMassOverTwentyPeriods) {
   EXPECT_LT(std::abs(drift[2] - drift[0]), 1e-6);
 }
 
+// The coupled shock tube (share/scenes/shock_tube_coupled.toml: an FV block on [0.48,
+// 0.52]) moving at +200 m/s through transmissive faces: with open-boundary buffers the
+// particles stream through the faces and the FV block, the coupling sees a changing
+// particle count, and L1(rho) stays near the tube at rest (measured 0.305 against 0.288;
+// with the ramp 22.4).
+TEST_F(SphPlugin, CoupledShockTubeMovingThroughOpenFacesKeepsTheErrorOfTheTubeAtRest) {
+  const std::string text = read_scene("shock_tube_coupled.toml");
+  const auto r = run(text, {pelton::parse_override("domains.sph.open_boundaries=\"buffer\""),
+                            pelton::parse_override("run.end_time=1e-4"),
+                            pelton::parse_override("initial.left={ rho = 1100.0, u = 200.0 }"),
+                            pelton::parse_override("initial.right={ rho = 1000.0, u = 200.0 }")});
+  ASSERT_EQ(r.exit_code, 0) << (r.failure ? r.failure->failure.what : "");
+  ASSERT_TRUE(r.err_rho);
+  EXPECT_LT(r.err_rho->L1, 0.35);
+}
+
 TEST_F(SphPlugin, ShippedShockTubeSceneRunsAndConservesMass) {
   const auto r = run(read_scene("shock_tube_sph.toml"), {});
   ASSERT_EQ(r.exit_code, 0) << (r.failure ? r.failure->failure.what : "");
