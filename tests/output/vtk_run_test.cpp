@@ -222,7 +222,7 @@ TEST(VtkRun, TwoDimensionalChannelReadsBackWithPaddedVectors) {
   fs::remove_all(dir);
 }
 
-// Open-boundary buffers (docs/theory.md §2.9): particles flow in through xmin, so every
+// Open-boundary buffers (docs/theory.md §2.10): particles flow in through xmin, so every
 // snapshot has more particles than the one before; each VTK file and CSV has its own
 // count, and VTK's readers find the CSVs' values in them.
 TEST(VtkRun, SnapshotsOfAGrowingParticleCountReadBackWithVtk) {

@@ -1,4 +1,4 @@
-// SPH-ALE open-boundary buffers (docs/theory.md §2.9, docs/adr/0011-sph-open-boundaries.md):
+// SPH-ALE open-boundary buffers (docs/theory.md §2.10, docs/adr/0011-sph-open-boundaries.md):
 // Lagrangian particles cross inlet, outlet and transmissive faces; particles are created
 // and removed in buffers beyond the faces. What must hold: a uniform flow stays uniform,
 // the particle count stays bounded, a Galilean-shifted shock tube has the error of the
@@ -218,7 +218,7 @@ TEST(SphOpenBuffers, OneAndTwoThreadsGiveTheSameBitsAndIds) {
   EXPECT_EQ(ids[0], ids[1]);
 }
 
-// 2D (docs/theory.md §2.9, the buffers column by column along the face): a uniform flow
+// 2D (docs/theory.md §2.10, the buffers column by column along the face): a uniform flow
 // at 500 m/s along x through an inlet and an outlet, y periodic or between walls, for
 // 10 flow-through times: uniform to 1e-6, the particle count within one layer (16
 // particles along the face) of the lattice's.
@@ -263,7 +263,7 @@ TEST(SphOpenBuffers, UniformFlowThroughInletAndOutletStaysUniformIn2D) {
   }
 }
 
-// docs/theory.md §2.10: two rarefactions at -+100 m/s (exact p* = -0.42 B) through
+// docs/theory.md §2.4: two rarefactions at -+100 m/s (exact p* = -0.42 B) through
 // transmissive faces with buffers, 1000 particles, t = 1e-4. Lagrangian particles without
 // shifting clump and separate in the tension (L1(rho) 14.5 measured); with shifting = 0.2
 // the error is of the order of FV alone at the same spacing (0.21 with shock_tube_fv.toml,

@@ -133,7 +133,7 @@ particles = 10
 
 // ---- runs ------------------------------------------------------------------------------
 
-// docs/theory.md §2.9: the sinusoidal inlet (share/scenes/sinusoidal_inlet_sph.toml) with
+// docs/theory.md §2.10: the sinusoidal inlet (share/scenes/sinusoidal_inlet_sph.toml) with
 // open-boundary buffers and its outlet open, 200 particles, for 20 periods: the mass in the
 // box at whole periods (the waves in the box then hold a whole number of wavelengths) does
 // not drift: within 1e-6 of the initial mass from period 5 on (measured -5.0e-7, -7.8e-7,

@@ -210,7 +210,7 @@ TEST(SolverProblems, HllRusanovAndLinearizedStopWithADiagnosticOnCavitatingData)
 // (open_boundaries = "ramp", docs/theory.md §2.4) the particles pile up at the outflow face
 // and thin out at the inflow face: with the linearized solver it stopped at step 35 with
 // "vacuum in Riemann problem" at x = 0.987, with HLL it completed with rho down to 267.
-// With open-boundary buffers (§2.9, ADR 0011) particles cross the faces and the flow stays
+// With open-boundary buffers (§2.10, ADR 0011) particles cross the faces and the flow stays
 // uniform: rho within 1e-6 of 1000 in every particle.
 TEST(SolverProblems, SphUniformFlowThroughTransmissiveFacesStaysUniform) {
   for (const char* rs : {"linearized", "hll"}) {

@@ -42,34 +42,34 @@ inline Eigen::Map<M<D>> mat(Real* p) {
 /// v0 = 0 within one support of the face, full from two supports on.
 inline Real transport_ramp(Real d, Real radius) { return std::clamp(d / radius - 1.0, 0.0, 1.0); }
 
-// ---- §2.9 open-boundary buffers ------------------------------------------------------------
+// ---- §2.10 open-boundary buffers ------------------------------------------------------------
 
-/// docs/theory.md §2.9: how far x lies beyond the plane of face `face` (2d: lower face of
+/// docs/theory.md §2.10: how far x lies beyond the plane of face `face` (2d: lower face of
 /// axis d at `plane`, 2d + 1: upper face), > 0 outside the box, <= 0 inside or on it.
 inline Real beyond_face(int face, Real x, Real plane) { return (face % 2) ? x - plane : plane - x; }
 
-/// docs/theory.md §2.9: a buffer particle at `beyond` past its face is kept while it may
+/// docs/theory.md §2.10: a buffer particle at `beyond` past its face is kept while it may
 /// still be a neighbour of a fluid particle whose support is complete: beyond <= width
 /// (width = 2 R, so that the buffer particles within R of the face have full supports).
 inline bool buffer_keeps(Real beyond, Real width) { return beyond <= width; }
 
-/// docs/theory.md §2.9: the next particle of the buffer lattice, one spacing further out
+/// docs/theory.md §2.10: the next particle of the buffer lattice, one spacing further out
 /// than `anchor` (the outermost buffer particle, or the fluid particle nearest the face),
 /// along the outward normal of `face`.
 inline Real next_buffer_position(int face, Real anchor, Real spacing) {
   return (face % 2) ? anchor + spacing : anchor - spacing;
 }
 
-// ---- §2.10 shifting transport velocity ------------------------------------------------------
+// ---- §2.4 shifting transport velocity ------------------------------------------------------
 
-/// docs/theory.md §2.10: the term of neighbour j in the kernel-sum gradient of i,
+/// docs/theory.md §2.4: the term of neighbour j in the kernel-sum gradient of i,
 ///     grad C_i = sum_j vol_j gradW_ij,   gradW_ij = g n
 template <int D>
 PELTON_ALWAYS_INLINE inline V<D> kernel_sum_gradient_term(Real vol_j, Real g, const Eigen::Map<const V<D>>& n) {
   return (vol_j * g) * n;
 }
 
-/// docs/theory.md §2.10: the shifting velocity added to the Lagrangian v0,
+/// docs/theory.md §2.4: the shifting velocity added to the Lagrangian v0,
 ///     dv0_i = -beta h c_i grad C_i
 /// (away from where particles cluster; zero on a regular lattice).
 template <int D>

@@ -21,7 +21,7 @@ namespace pelton::sph {
 enum class Transport { lagrangian, eulerian, prescribed };
 
 /// What Lagrangian particles do at inlet, outlet and transmissive faces (docs/theory.md
-/// §2.4 and §2.9, docs/adr/0011-sph-open-boundaries.md): `ramp`, v0 blended to 0 near the
+/// §2.4 and §2.10, docs/adr/0011-sph-open-boundaries.md): `ramp`, v0 blended to 0 near the
 /// face (particles never cross it, mirror images beyond it); `buffer`, particles cross the
 /// face, a buffer of particles beyond it carries the boundary state and particles are
 /// created and removed there.
@@ -41,7 +41,7 @@ struct Settings {
   /// inside one of them get a particle, the rest of the box is empty. Empty: the whole box.
   std::vector<Box> fluid;
   OpenBoundaries open_boundaries = OpenBoundaries::ramp;
-  /// docs/theory.md §2.10: shifting transport velocity -beta h c grad C added to the
+  /// docs/theory.md §2.4: shifting transport velocity -beta h c grad C added to the
   /// Lagrangian v0 (0: none).
   Real shifting = 0;
 };

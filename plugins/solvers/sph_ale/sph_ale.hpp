@@ -11,7 +11,7 @@
 // - the points, pairs and loops: the core's point layer (pelton/layer/). The points are a
 //   layer::PointSet: the particles (owned, with global ids: the fluid particles, then,
 //   with open_boundaries = "buffer", the particles of the open faces' buffers, theory
-//   §2.9, whose count changes at step ends), then their mirror images across
+//   §2.10, whose count changes at step ends), then their mirror images across
 //   non-periodic faces without a buffer (layer::MirrorImages, the ghost particles), then external
 //   points (FV cells in a coupling overlap); images and external points are the halo,
 //   neighbours only. The pair list (each pair i < j once, sorted by i) is a
@@ -92,7 +92,7 @@ class SphAle final : public Domain, public ParticleCoupling {
       v0_prescribed_[d] = s.transport_velocity[static_cast<std::size_t>(d)];
     }
     // Faces near which particles do not follow the flow (see transport_ramp()), and the
-    // open faces with a particle buffer beyond them instead (§2.9, ADR 0011).
+    // open faces with a particle buffer beyond them instead (§2.10, ADR 0011).
     for (int f = 0; f < 2 * D; ++f) {
       const auto fi = static_cast<std::size_t>(f);
       const BoundaryType t = bc_[fi].type;
@@ -148,7 +148,7 @@ class SphAle final : public Domain, public ParticleCoupling {
     }
     if (any_open_) {
       update_primitives(0.0);
-      (void)exchange_particles();  // the buffers' first particles (§2.9)
+      (void)exchange_particles();  // the buffers' first particles (§2.10)
     }
     state_changed(0.0);
   }
@@ -210,7 +210,7 @@ class SphAle final : public Domain, public ParticleCoupling {
         const Real e = v[i * D + d] - v0[i * D + d];
         rel2 += e * e;
       }
-      // §2.10: the shift (at most about beta c) is added to v0 in rhs(): bounded here.
+      // §2.4: the shift (at most about beta c) is added to v0 in rhs(): bounded here.
       smax = std::max(smax, physics::signal_speed(c * (1.0 + set_.shifting), rel2));
     }
     return smax > 0 ? cfl * h_ / smax : std::numeric_limits<Real>::infinity();
@@ -236,7 +236,7 @@ class SphAle final : public Domain, public ParticleCoupling {
 
   /// The positions of the last neighbour search while its candidates are being reused:
   /// the pair order (hence every sum, to the last bit) depends on them.
-  /// With open-boundary buffers (§2.9) also the particle count, where the buffers begin,
+  /// With open-boundary buffers (§2.10) also the particle count, where the buffers begin,
   /// the next global id and the particles' ids: [n, n_fluid, next id, ids (n), reference
   /// positions (n D, or none)].
   [[nodiscard]] std::vector<Real> checkpoint_extra() const override {
@@ -284,7 +284,7 @@ class SphAle final : public Domain, public ParticleCoupling {
   }
 
   [[nodiscard]] Totals totals() const override {
-    Totals tot;  // the fluid particles: the buffers are boundary data (§2.9)
+    Totals tot;  // the fluid particles: the buffers are boundary data (§2.10)
     for (std::size_t i = 0; i < nf_; ++i) tot.mass += state_[om() + i];
     for (std::size_t i = 0; i < nf_; ++i)
       for (int d = 0; d < D; ++d) tot.momentum[static_cast<std::size_t>(d)] += state_[op() + i * D + d];
@@ -322,7 +322,7 @@ class SphAle final : public Domain, public ParticleCoupling {
         finite = finite && std::isfinite(state_[i * D + d]) && std::isfinite(state_[op() + i * D + d]);
       if (!finite) return failure(i, "non-finite state");
       for (int d = 0; d < D; ++d) {
-        if (periodic_[d] || i >= nf_) continue;  // buffer particles are beyond their face (§2.9)
+        if (periodic_[d] || i >= nf_) continue;  // buffer particles are beyond their face (§2.10)
         const Real x = state_[i * D + d];
         if (x < bounds_.lower[d] || x > bounds_.upper[d])
           return failure(i, std::string("particle left the box through the ") + "xyz"[d] +
@@ -339,7 +339,7 @@ class SphAle final : public Domain, public ParticleCoupling {
   [[nodiscard]] ParticleCoupling* particle_coupling() override { return this; }
 
   // ---- ParticleCoupling -------------------------------------------------------------------
-  // The fluid particles [0, n_fluid): the buffers (§2.9) are not coupled.
+  // The fluid particles [0, n_fluid): the buffers (§2.10) are not coupled.
   [[nodiscard]] std::size_t count() const override { return nf_; }
   [[nodiscard]] std::span<const Real> positions() const override { return {state_.data(), nf_ * D}; }
   [[nodiscard]] std::span<const Real> volumes() const override { return {state_.data() + ow(), nf_}; }
@@ -418,7 +418,7 @@ class SphAle final : public Domain, public ParticleCoupling {
   [[nodiscard]] std::span<const Real> transport_velocities() const { return {pts_.v0.data(), n_ * D}; }
   /// The points as the pair loops see them (particles, ghosts, external points).
   [[nodiscard]] const layer::PointSet<D>& point_set() const { return pts_; }
-  /// §2.9: fluid particles [0, fluid_count()), then the open-boundary buffers' particles.
+  /// §2.10: fluid particles [0, fluid_count()), then the open-boundary buffers' particles.
   [[nodiscard]] std::size_t fluid_count() const { return nf_; }
   [[nodiscard]] std::size_t buffer_count() const { return n_ - nf_; }
   /// The global id the next created particle gets.
@@ -506,7 +506,7 @@ class SphAle final : public Domain, public ParticleCoupling {
   static bool is_open(BoundaryType t) {
     return t == BoundaryType::transmissive || t == BoundaryType::inlet || t == BoundaryType::outlet;
   }
-  /// §2.9: an open face of a Lagrangian domain with open_boundaries = "buffer".
+  /// §2.10: an open face of a Lagrangian domain with open_boundaries = "buffer".
   static bool has_buffer(const Settings& s, BoundaryType t) {
     return is_open(t) && s.open_boundaries == OpenBoundaries::buffer && s.transport == Transport::lagrangian;
   }
@@ -601,7 +601,7 @@ class SphAle final : public Domain, public ParticleCoupling {
     }
   }
 
-  /// rho, v and v0 of the particles from the state; the buffers' from their faces (§2.9).
+  /// rho, v and v0 of the particles from the state; the buffers' from their faces (§2.10).
   void update_primitives(Real t) {
     std::vector<Real>& prho = pts_.rho;
     std::vector<Real>& pv = pts_.v;
@@ -636,7 +636,7 @@ class SphAle final : public Domain, public ParticleCoupling {
     if (any_open_) buffer_states(t);
   }
 
-  /// docs/theory.md §2.10: the shifting part of the transport velocity of the fluid
+  /// docs/theory.md §2.4: the shifting part of the transport velocity of the fluid
   /// particles, added to v0 (times the ramp of §2.4): -beta h c_i grad C_i, with the
   /// kernel-sum gradient grad C_i = sum_j vol_j gradW_ij over the particles, the remote
   /// halo and the images (not the external points). One serial pass over the pair list,
@@ -660,7 +660,7 @@ class SphAle final : public Domain, public ParticleCoupling {
     }
   }
 
-  // ---- §2.9 open-boundary buffers -----------------------------------------------------------
+  // ---- §2.10 open-boundary buffers -----------------------------------------------------------
   /// The face whose buffer holds a particle at x (the first open face it lies beyond), or
   /// -1: a fluid particle.
   [[nodiscard]] int buffer_face_at(const Real* x) const {
@@ -669,7 +669,7 @@ class SphAle final : public Domain, public ParticleCoupling {
     return -1;
   }
 
-  /// §2.9: the lattice column of face f (the lattice cells along the face's tangential
+  /// §2.10: the lattice column of face f (the lattice cells along the face's tangential
   /// axes, x fastest) that holds x; 0 in 1D.
   [[nodiscard]] std::size_t column_of(int f, const Real* x) const {
     std::size_t c = 0, stride = 1;
@@ -690,7 +690,7 @@ class SphAle final : public Domain, public ParticleCoupling {
     return n;
   }
 
-  /// docs/theory.md §2.9 and §1.5: the state of each open face's buffer, column by column
+  /// docs/theory.md §2.10 and §1.5: the state of each open face's buffer, column by column
   /// of the lattice along the face: the boundary state of the face (ghost_state) for the
   /// fluid particle of the column nearest the face (the first in index order at equal
   /// distance), with its tangential velocity. The buffer particles of the column take it
@@ -737,7 +737,7 @@ class SphAle final : public Domain, public ParticleCoupling {
     }
   }
 
-  /// docs/theory.md §2.9, at the end of a step (serial, in index order, so the result does
+  /// docs/theory.md §2.10, at the end of a step (serial, in index order, so the result does
   /// not depend on the thread count): buffer particles now inside the box become fluid
   /// with their buffer's state, fluid particles beyond an open face join its buffer,
   /// buffer particles farther than the buffer width are removed, and each buffer gets new
@@ -900,7 +900,7 @@ class SphAle final : public Domain, public ParticleCoupling {
     px.resize(n_ * D);
     pvol.resize(n_);
     for (std::size_t i = 0; i < n_; ++i) {
-      const bool coupled = cut && i < nf_;  // buffer particles are not coupled (§2.9)
+      const bool coupled = cut && i < nf_;  // buffer particles are not coupled (§2.10)
       const bool shifted = coupled && overlap_.w_bar[i] > 0;
       for (int d = 0; d < D; ++d) px[i * D + d] = shifted ? overlap_.x_bar[i * D + d] : state_[i * D + d];
       pvol[i] = coupled ? std::max<Real>(0.0, overlap_.w_bar[i]) : state_[ow() + i];
@@ -1434,7 +1434,7 @@ class SphAle final : public Domain, public ParticleCoupling {
     layer::for_each_owned(n_, parallel_min, [&](std::size_t p) {
       physics::position_rate_and_gravity<D>(v0 + p * D, m[p], gravity_, dx + p * D, dp + p * D);
     });
-    // §2.9: buffer particles move with their buffer's velocity and keep their state.
+    // §2.10: buffer particles move with their buffer's velocity and keep their state.
     for (std::size_t p = nf_; p < n_; ++p) {
       dudt[ow() + p] = 0;
       dudt[om() + p] = 0;
@@ -1452,7 +1452,7 @@ class SphAle final : public Domain, public ParticleCoupling {
   std::array<BoundarySpec, 2 * D> bc_{};
   std::array<bool, D> periodic_{};
   std::array<bool, 2 * D> buffered_{};
-  // §2.9 open-boundary buffers: faces with one, the buffers' states (buffer_states()),
+  // §2.10 open-boundary buffers: faces with one, the buffers' states (buffer_states()),
   // their width, the lattice spacing and volume of new particles, where the buffers begin
   // (particles [nf_, n_)), each buffer particle's face, and the next global id.
   std::array<bool, 2 * D> open_{};

@@ -35,14 +35,14 @@ pelton::Schema sph_schema() {
            "what lagrangian particles do at inlet, outlet and transmissive faces: ramp = v0 blended to 0 "
            "near the face (see transport; mirror images beyond it), buffer = particles cross the face, "
            "a buffer of particles two kernel supports deep beyond it carries the boundary state, and "
-           "particles are created and removed there (docs/theory.md §2.9; needs transport = "
+           "particles are created and removed there (docs/theory.md §2.10; needs transport = "
            "\"lagrangian\")")
       .def(std::string("ramp"));
   s.real("shifting",
          "lagrangian only: shifting transport velocity -shifting h c grad C added to v0 (grad C: "
          "gradient of the kernel sum sum_j w_j W_ij), which moves particles away from where they "
          "cluster and keeps them ordered in strong tension (two rarefactions); the ALE equations "
-         "hold for any v0 (docs/theory.md §2.10). 0 = none; 0.2 was measured to work; not with "
+         "hold for any v0 (docs/theory.md §2.4). 0 = none; 0.2 was measured to work; not with "
          "fluid blocks (free surfaces)")
       .def(0.0)
       .range(0.0, 1.0);
