@@ -75,6 +75,12 @@ struct Obstacle {
     return r2;
   }
 };
+/// What Lagrangian particles do at inlet, outlet and transmissive faces (docs/theory.md
+/// §2.4 and §2.10, docs/adr/0011-sph-open-boundaries.md): `ramp`, v0 blended to 0 near the
+/// face (particles never cross it, mirror images beyond it); `buffer`, particles cross the
+/// face, a buffer of particles beyond it carries the boundary state and particles are
+/// created and removed there.
+enum class OpenBoundaries { ramp, buffer };
 
 struct Settings {
   Index particles = 100;  ///< along x; other axes get the same spacing (rounded to fit)
@@ -94,6 +100,7 @@ struct Settings {
   std::vector<Box> fluid;
   /// Solid obstacles (docs/theory.md §2.9): not fluid, walls for the particles around.
   std::vector<Obstacle> obstacles;
+  OpenBoundaries open_boundaries = OpenBoundaries::ramp;
 };
 
 /// Initial particle lattice: `particles` along x (spacing dx = Lx / particles); along the
@@ -174,6 +181,11 @@ inline std::optional<std::pair<std::string, std::string>> validate(const Setting
   if (s.transport != Transport::prescribed && velocity_entries > 0)
     return std::pair{std::string("transport_velocity"),
                      std::string("transport_velocity is only used with transport = \"prescribed\"")};
+  if (s.open_boundaries == OpenBoundaries::buffer && s.transport != Transport::lagrangian)
+    return std::pair{std::string("open_boundaries"),
+                     std::string("open_boundaries = \"buffer\" moves particles through open faces and needs "
+                                 "transport = \"lagrangian\"; valid: \"ramp\" (any transport) or transport = "
+                                 "\"lagrangian\"")};
   if (s.shifting > 0 && s.transport != Transport::lagrangian)
     return std::pair{std::string("shifting"),
                      std::string("shifting moves Lagrangian particles: it needs transport = \"lagrangian\"")};

@@ -9,8 +9,10 @@
 // What is where (docs/adr/0008-core-point-and-mesh-layer.md):
 // - the equations: physics.hpp, one function per term, citing theory.md;
 // - the points, pairs and loops: the core's point layer (pelton/layer/). The points are a
-//   layer::PointSet: the particles (owned, with global ids), then their mirror images
-//   across non-periodic faces (layer::MirrorImages, the ghost particles), then external
+//   layer::PointSet: the particles (owned, with global ids: the fluid particles, then,
+//   with open_boundaries = "buffer", the particles of the open faces' buffers, theory
+//   §2.10, whose count changes at step ends), then their mirror images across
+//   non-periodic faces without a buffer (layer::MirrorImages, the ghost particles), then external
 //   points (FV cells in a coupling overlap); images and external points are the halo,
 //   neighbours only. The pair list (each pair i < j once, sorted by i) is a
 //   layer::VerletPairs (cell search with a skin, reused while particles move less than
@@ -71,7 +73,7 @@ class SphAle final : public Domain, public ParticleCoupling {
         riemann_(std::move(riemann)),
         comm_(ctx.comm ? ctx.comm : serial_communicator()),
         stop_(ctx.stop_requested),
-        images_(mirrored_axes(ctx), face_planes(ctx.bounds)) {
+        images_(image_faces(ctx, s), face_planes(ctx.bounds), true) {
     // A stop during a long step (Context::stop_requested) ends the pair loops early; rhs()
     // then returns a failure and the run rolls the step back.
     scatter_.set_stop(stop_);
@@ -89,13 +91,14 @@ class SphAle final : public Domain, public ParticleCoupling {
       gravity_[d] = ctx.gravity[static_cast<std::size_t>(d)];
       v0_prescribed_[d] = s.transport_velocity[static_cast<std::size_t>(d)];
     }
-    // Faces near which particles do not follow the flow (see transport_ramp()).
+    // Faces near which particles do not follow the flow (see transport_ramp()), and the
+    // open faces with a particle buffer beyond them instead (§2.10, ADR 0011).
     for (int f = 0; f < 2 * D; ++f) {
-      const BoundaryType t = bc_[static_cast<std::size_t>(f)].type;
-      const bool open =
-          t == BoundaryType::transmissive || t == BoundaryType::inlet || t == BoundaryType::outlet;
-      buffered_[static_cast<std::size_t>(f)] =
-          t != BoundaryType::periodic && (s.transport == Transport::prescribed || open);
+      const auto fi = static_cast<std::size_t>(f);
+      const BoundaryType t = bc_[fi].type;
+      open_[fi] = has_buffer(s, t);
+      any_open_ = any_open_ || open_[fi];
+      buffered_[fi] = t != BoundaryType::periodic && !open_[fi] && (s.transport == Transport::prescribed || is_open(t));
     }
 
     const Lattice lat = make_lattice(D, bounds_, s.particles);
@@ -129,10 +132,15 @@ class SphAle final : public Domain, public ParticleCoupling {
         throw std::invalid_argument(s.obstacles.empty() ? "sph-ale: the fluid regions hold no lattice point"
                                                         : "sph-ale: every fluid lattice point lies inside an obstacle");
     }
-    make_wall_points(lat, lattice_points, lattice_point, w0);
+    make_wall_points(lattice_points, lattice_point, w0);
     n_ = all_fluid ? lattice_points : fluid_points.size();
+    nf_ = n_;
     pts_.owned = n_;
     pts_.number(comm_->first_global_id(n_));
+    next_gid_ = pts_.gid.empty() ? comm_->first_global_id(0) : pts_.gid.back() + 1;
+    for (int d = 0; d < D; ++d) spacing_[d] = lat.spacing[d], count_[d] = lat.count[d];
+    w0_ = w0;
+    buffer_width_ = 2.0 * radius_;
     state_.assign(n_ * (2 * D + 2), 0.0);
     for (std::size_t p = 0; p < n_; ++p) {
       const std::array<Real, 3> x = lattice_point(all_fluid ? p : fluid_points[p]);
@@ -144,16 +152,20 @@ class SphAle final : public Domain, public ParticleCoupling {
       state_[om() + p] = w0 * rho;
       for (int d = 0; d < D; ++d) state_[op() + p * D + d] = w0 * rho * v[d];
     }
+    if (any_open_) {
+      update_primitives(0.0);
+      (void)exchange_particles();  // the buffers' first particles (§2.10)
+    }
     state_changed(0.0);
   }
 
   // ---- Domain ---------------------------------------------------------------------------
   [[nodiscard]] std::string method() const override { return "sph"; }
-  [[nodiscard]] std::size_t points() const override { return n_; }
+  [[nodiscard]] std::size_t points() const override { return nf_; }
   [[nodiscard]] std::span<Real> state() override { return state_; }
 
-  void state_changed(Real /*t*/) override {
-    update_primitives();
+  void state_changed(Real t) override {
+    update_primitives(t);
     if (overlap_active_) {
       geometry_dirty_ = true;  // the coupling's set_overlap() comes before the next rhs
     } else {
@@ -212,7 +224,7 @@ class SphAle final : public Domain, public ParticleCoupling {
   /// Wraps positions back into the box along periodic axes (only between steps: inside
   /// a step the integrator combines positions linearly, which a jump by a period breaks).
   void end_step(Real t) override {
-    bool moved = false;
+    bool moved = any_open_ && exchange_particles();
     for (std::size_t i = 0; i < n_; ++i)
       for (int d = 0; d < D; ++d) {
         if (!periodic_[d]) continue;
@@ -230,16 +242,38 @@ class SphAle final : public Domain, public ParticleCoupling {
   /// The positions of the last neighbour search while its candidates are being reused:
   /// the pair order (hence every sum, to the last bit) depends on them through the image
   /// set. With an overlap, then the count and positions of the cells it searched with.
+  /// With open-boundary buffers (§2.10) first the particle count, where the buffers begin,
+  /// the next global id and the particles' ids: [n, n_fluid, next id, ids (n)], then the
+  /// reference positions (n D, or none) and the searched cells (count, positions).
   [[nodiscard]] std::vector<Real> checkpoint_extra() const override {
-    if (!verlet_.valid()) return {};
-    std::vector<Real> extra = verlet_.reference();
+    std::vector<Real> extra;
+    if (any_open_) {
+      extra = {static_cast<Real>(n_), static_cast<Real>(nf_), static_cast<Real>(next_gid_)};
+      for (std::size_t i = 0; i < n_; ++i) extra.push_back(static_cast<Real>(pts_.gid[i]));
+    }
+    if (!verlet_.valid()) return extra;
+    extra.insert(extra.end(), verlet_.reference().begin(), verlet_.reference().end());
     if (!geometry_overlap_) return extra;
     extra.push_back(static_cast<Real>(search_cells_x_.size() / D));
     extra.insert(extra.end(), search_cells_x_.begin(), search_cells_x_.end());
     return extra;
   }
 
+  /// The checkpoint's particle count (open-boundary buffers change it during a run).
+  bool resize_for_restore(std::size_t values, std::span<const Real> extra) override {
+    if (!any_open_) return false;
+    if (extra.size() < 3) throw std::invalid_argument("sph-ale: checkpoint without the open-boundary particle count");
+    const auto n = static_cast<std::size_t>(extra[0]);
+    if (values != n * (2 * D + 2))
+      throw std::invalid_argument("sph-ale: checkpoint holds " + std::to_string(values) + " state values for " +
+                                  std::to_string(n) + " particles");
+    n_ = n;
+    state_.assign(values, 0.0);
+    return true;
+  }
+
   void restore(Real t, std::span<const Real> extra) override {
+    if (any_open_) extra = restore_particles(extra);
     if (!extra.empty()) {
       // [reference positions (n * D) | with an overlap: cell count, cell positions]
       const std::size_t nref = n_ * D;
@@ -255,7 +289,7 @@ class SphAle final : public Domain, public ParticleCoupling {
       const std::vector<Real> now(state_.begin(), state_.begin() + static_cast<std::ptrdiff_t>(nref));
       std::copy(extra.begin(), extra.begin() + static_cast<std::ptrdiff_t>(nref), state_.begin());
       verlet_.invalidate();
-      update_primitives();
+      update_primitives(t);
       overlap_ = Overlap{};
       if (extra.size() > nref) {
         overlap_.cells.x.assign(extra.begin() + static_cast<std::ptrdiff_t>(nref + 1), extra.end());
@@ -273,18 +307,18 @@ class SphAle final : public Domain, public ParticleCoupling {
   }
 
   [[nodiscard]] Totals totals() const override {
-    Totals tot;
-    for (std::size_t i = 0; i < n_; ++i) tot.mass += state_[om() + i];
-    for (std::size_t i = 0; i < n_; ++i)
+    Totals tot;  // the fluid particles: the buffers are boundary data (§2.10)
+    for (std::size_t i = 0; i < nf_; ++i) tot.mass += state_[om() + i];
+    for (std::size_t i = 0; i < nf_; ++i)
       for (int d = 0; d < D; ++d) tot.momentum[static_cast<std::size_t>(d)] += state_[op() + i * D + d];
     return tot;
   }
 
-  [[nodiscard]] Samples samples() const override { return sample_range(0, n_); }
+  [[nodiscard]] Samples samples() const override { return sample_range(0, nf_); }
   [[nodiscard]] std::array<std::vector<Real>, 3> block_faces() const override { return {}; }  // points
 
   [[nodiscard]] Samples sample_range(std::size_t begin, std::size_t end) const override {
-    if (begin > end || end > n_) throw std::out_of_range("sph-ale: sample_range beyond the particles");
+    if (begin > end || end > nf_) throw std::out_of_range("sph-ale: sample_range beyond the particles");
     const std::size_t m_pts = end - begin;
     const auto at = [this](std::size_t i) { return state_.begin() + static_cast<std::ptrdiff_t>(i); };
     Samples s;
@@ -311,7 +345,7 @@ class SphAle final : public Domain, public ParticleCoupling {
         finite = finite && std::isfinite(state_[i * D + d]) && std::isfinite(state_[op() + i * D + d]);
       if (!finite) return failure(i, "non-finite state");
       for (int d = 0; d < D; ++d) {
-        if (periodic_[d]) continue;
+        if (periodic_[d] || i >= nf_) continue;  // buffer particles are beyond their face (§2.10)
         const Real x = state_[i * D + d];
         if (x < bounds_.lower[d] || x > bounds_.upper[d])
           return failure(i, std::string("particle left the box through the ") + "xyz"[d] +
@@ -320,7 +354,7 @@ class SphAle final : public Domain, public ParticleCoupling {
       for (std::size_t k = 0; k < obstacles_.size(); ++k)
         // The lattice resolves a surface to dx/2 (a curved one has notches that deep between
         // its wall points): a particle more than dx inside has gone through.
-        if (obstacles_[k].depth(&state_[i * D], D) > spacing_)
+        if (obstacles_[k].depth(&state_[i * D], D) > spacing_[0])
           return failure(i, "particle entered obstacle " + std::to_string(k) + " (more than dx inside it)");
       if (!(state_[ow() + i] > 0)) return failure(i, "non-positive volume");
       const Real rho = state_[om() + i] / state_[ow() + i];
@@ -333,20 +367,21 @@ class SphAle final : public Domain, public ParticleCoupling {
   [[nodiscard]] ParticleCoupling* particle_coupling() override { return this; }
 
   // ---- ParticleCoupling -------------------------------------------------------------------
-  [[nodiscard]] std::size_t count() const override { return n_; }
-  [[nodiscard]] std::span<const Real> positions() const override { return {state_.data(), n_ * D}; }
-  [[nodiscard]] std::span<const Real> volumes() const override { return {state_.data() + ow(), n_}; }
+  // The fluid particles [0, n_fluid): the buffers (§2.10) are not coupled.
+  [[nodiscard]] std::size_t count() const override { return nf_; }
+  [[nodiscard]] std::span<const Real> positions() const override { return {state_.data(), nf_ * D}; }
+  [[nodiscard]] std::span<const Real> volumes() const override { return {state_.data() + ow(), nf_}; }
   [[nodiscard]] std::span<const Real> smoothing_lengths() const override {
     // Filled on first use: only couplings ask, and h is one constant.
-    if (h_all_.size() != n_) h_all_.assign(n_, h_);
+    if (h_all_.size() != nf_) h_all_.assign(nf_, h_);
     return h_all_;
   }
-  [[nodiscard]] std::span<const Real> densities() const override { return {pts_.rho.data(), n_}; }
-  [[nodiscard]] std::span<const Real> velocities() const override { return {pts_.v.data(), n_ * D}; }
+  [[nodiscard]] std::span<const Real> densities() const override { return {pts_.rho.data(), nf_}; }
+  [[nodiscard]] std::span<const Real> velocities() const override { return {pts_.v.data(), nf_ * D}; }
   [[nodiscard]] const Kernel& kernel() const override { return *kernel_; }
 
   void set_overlap(Overlap o) override {
-    if (!o.w_bar.empty() && (o.w_bar.size() != n_ || o.x_bar.size() != n_ * D))
+    if (!o.w_bar.empty() && (o.w_bar.size() != nf_ || o.x_bar.size() != nf_ * D))
       throw std::invalid_argument("sph-ale: overlap w_bar/x_bar sizes do not match the particles");
     const std::size_t ne = o.cells.size();
     if (o.cells.x.size() != ne * D || o.cells.rho.size() != ne || o.cells.v.size() != ne * D)
@@ -421,6 +456,12 @@ class SphAle final : public Domain, public ParticleCoupling {
   [[nodiscard]] std::span<const Real> transport_velocities() const { return {pts_.v0.data(), n_ * D}; }
   /// The points as the pair loops see them (particles, ghosts, external points).
   [[nodiscard]] const layer::PointSet<D>& point_set() const { return pts_; }
+  /// §2.10: fluid particles [0, fluid_count()), then the open-boundary buffers' particles.
+  [[nodiscard]] std::size_t fluid_count() const { return nf_; }
+  [[nodiscard]] std::size_t buffer_count() const { return n_ - nf_; }
+  /// The global id the next created particle gets.
+  [[nodiscard]] std::uint64_t next_global_id() const { return next_gid_; }
+  [[nodiscard]] std::span<const std::uint64_t> global_ids() const { return pts_.gid; }
 
  private:
   using Rates = physics::Rates<D>;
@@ -500,10 +541,20 @@ class SphAle final : public Domain, public ParticleCoupling {
     }
   };
 
-  static std::array<bool, D> mirrored_axes(const Context& ctx) {
-    std::array<bool, D> m{};
-    for (int d = 0; d < D; ++d)
-      m[d] = ctx.boundaries[static_cast<std::size_t>(2 * d)].type != BoundaryType::periodic;
+  static bool is_open(BoundaryType t) {
+    return t == BoundaryType::transmissive || t == BoundaryType::inlet || t == BoundaryType::outlet;
+  }
+  /// §2.10: an open face of a Lagrangian domain with open_boundaries = "buffer".
+  static bool has_buffer(const Settings& s, BoundaryType t) {
+    return is_open(t) && s.open_boundaries == OpenBoundaries::buffer && s.transport == Transport::lagrangian;
+  }
+  /// Faces with mirror images: the non-periodic ones without a buffer.
+  static std::array<bool, 2 * D> image_faces(const Context& ctx, const Settings& s) {
+    std::array<bool, 2 * D> m{};
+    for (std::size_t f = 0; f < 2 * D; ++f) {
+      const BoundaryType t = ctx.boundaries[f].type;
+      m[f] = t != BoundaryType::periodic && !has_buffer(s, t);
+    }
     return m;
   }
   static std::array<Real, 2 * D> face_planes(const Box& b) {
@@ -588,8 +639,8 @@ class SphAle final : public Domain, public ParticleCoupling {
     }
   }
 
-  /// rho, v and v0 of the particles from the state.
-  void update_primitives() {
+  /// rho, v and v0 of the particles from the state; the buffers' from their faces (§2.10).
+  void update_primitives(Real t) {
     std::vector<Real>& prho = pts_.rho;
     std::vector<Real>& pv = pts_.v;
     std::vector<Real>& pv0 = pts_.v0;
@@ -620,6 +671,229 @@ class SphAle final : public Domain, public ParticleCoupling {
         }
         break;
     }
+    if (any_open_) buffer_states(t);
+  }
+
+  // ---- §2.10 open-boundary buffers -----------------------------------------------------------
+  /// The face whose buffer holds a particle at x (the first open face it lies beyond), or
+  /// -1: a fluid particle.
+  [[nodiscard]] int buffer_face_at(const Real* x) const {
+    for (int f = 0; f < 2 * D; ++f)
+      if (open_[static_cast<std::size_t>(f)] && physics::beyond_face(f, x[f / 2], images_.plane(f)) > 0) return f;
+    return -1;
+  }
+
+  /// §2.10: the lattice column of face f (the lattice cells along the face's tangential
+  /// axes, x fastest) that holds x; 0 in 1D.
+  [[nodiscard]] std::size_t column_of(int f, const Real* x) const {
+    std::size_t c = 0, stride = 1;
+    for (int e = 0; e < D; ++e) {
+      if (e == f / 2) continue;
+      const auto count = static_cast<std::size_t>(count_[e]);
+      const Real k = std::floor((x[e] - bounds_.lower[e]) / spacing_[e]);
+      const std::size_t ke = k < 0 ? 0 : std::min(count - 1, static_cast<std::size_t>(k));
+      c += ke * stride;
+      stride *= count;
+    }
+    return c;
+  }
+  [[nodiscard]] std::size_t columns(int f) const {
+    std::size_t n = 1;
+    for (int e = 0; e < D; ++e)
+      if (e != f / 2) n *= static_cast<std::size_t>(count_[e]);
+    return n;
+  }
+
+  /// docs/theory.md §2.10 and §1.5: the state of each open face's buffer, column by column
+  /// of the lattice along the face: the boundary state of the face (ghost_state) for the
+  /// fluid particle of the column nearest the face (the first in index order at equal
+  /// distance), with its tangential velocity. The buffer particles of the column take it
+  /// and move with it (v0 = v). Columns without a fluid particle take rho0 at rest.
+  void buffer_states(Real t) {
+    std::vector<Real>& prho = pts_.rho;
+    std::vector<Real>& pv = pts_.v;
+    std::vector<Real>& pv0 = pts_.v0;
+    for (int f = 0; f < 2 * D; ++f) {
+      const auto fi = static_cast<std::size_t>(f);
+      if (!open_[fi]) continue;
+      const int d = f / 2;
+      const std::size_t nc = columns(f);
+      std::vector<std::size_t> parent(nc, nf_);
+      std::vector<Real> nearest(nc, -std::numeric_limits<Real>::infinity());
+      for (std::size_t i = 0; i < nf_; ++i) {
+        const std::size_t c = column_of(f, &state_[i * D]);
+        const Real b = physics::beyond_face(f, state_[i * D + d], images_.plane(f));
+        if (b > nearest[c]) nearest[c] = b, parent[c] = i;
+      }
+      buffer_rho_[fi].resize(nc);
+      buffer_v_[fi].resize(nc * D);
+      for (std::size_t c = 0; c < nc; ++c) {
+        Real rho_p = eos_.rho0, un_p = 0;
+        V v_p = V::Zero();
+        if (parent[c] < nf_) {
+          rho_p = prho[parent[c]];
+          v_p = Eigen::Map<const V>(&pv[parent[c] * D]);
+          un_p = v_p[d];
+        }
+        Real rho_g = 0, un_g = 0;
+        ghost_state(bc_[fi], f, eos_, t, rho_p, un_p, rho_g, un_g);
+        v_p[d] = un_g;
+        buffer_rho_[fi][c] = rho_g;
+        physics::vec<D>(&buffer_v_[fi][c * D]) = v_p;
+      }
+    }
+    for (std::size_t i = nf_; i < n_; ++i) {
+      const int f = buffer_face_[i - nf_];
+      const auto fi = static_cast<std::size_t>(f);
+      const std::size_t c = column_of(f, &state_[i * D]);
+      prho[i] = buffer_rho_[fi][c];
+      for (int d = 0; d < D; ++d) pv[i * D + d] = pv0[i * D + d] = buffer_v_[fi][c * D + d];
+    }
+  }
+
+  /// docs/theory.md §2.10, at the end of a step (serial, in index order, so the result does
+  /// not depend on the thread count): buffer particles now inside the box become fluid
+  /// with their buffer's state, fluid particles beyond an open face join its buffer,
+  /// buffer particles farther than the buffer width are removed, and each buffer gets new
+  /// particles one lattice spacing beyond its outermost one (or beyond the fluid particle
+  /// nearest the face) while they fall within the width. New particles take the face's
+  /// state and volume w0, and the next global ids. The order: fluid particles (old
+  /// order, then new ones), buffer particles (old order, then new ones). True if
+  /// anything changed (the neighbour list is then rebuilt).
+  bool exchange_particles() {
+    struct Source {
+      std::size_t old = 0;  // index of an existing particle, or
+      int created = -1;     // the face of a new particle at x
+      Real x[D] = {};
+      int face = -1;        // its buffer, -1: fluid
+    };
+    std::vector<Source> fluid, buffer;
+    bool changed = false;
+    for (std::size_t i = 0; i < n_; ++i) {
+      const int f = buffer_face_at(&state_[i * D]);
+      if (f < 0) {
+        if (i >= nf_) {  // entered the box: a fluid particle with its buffer's state
+          changed = true;
+          const Real m = state_[ow() + i] * pts_.rho[i];
+          state_[om() + i] = m;
+          for (int d = 0; d < D; ++d) state_[op() + i * D + d] = m * pts_.v[i * D + d];
+        }
+        fluid.push_back({.old = i, .face = -1});
+        continue;
+      }
+      changed = changed || i < nf_;
+      if (!physics::buffer_keeps(physics::beyond_face(f, state_[i * D + f / 2], images_.plane(f)), buffer_width_)) {
+        changed = true;  // removed
+        continue;
+      }
+      buffer.push_back({.old = i, .face = f});
+    }
+    std::size_t created = 0;
+    for (int f = 0; f < 2 * D; ++f) {
+      if (!open_[static_cast<std::size_t>(f)]) continue;
+      const int d = f / 2;
+      const Real plane = images_.plane(f);
+      const auto coords = [&](const Source& q) { return q.created < 0 ? &state_[q.old * D] : q.x; };
+      // Per lattice column along the face, the anchor: the outermost particle of the
+      // buffer, else the fluid particle nearest the face.
+      const std::size_t nc = columns(f);
+      std::vector<const Source*> anchor(nc, nullptr);
+      const auto farther = [&](const Source& q, const Source* a) {
+        return !a || physics::beyond_face(f, coords(q)[d], plane) > physics::beyond_face(f, coords(*a)[d], plane);
+      };
+      for (const Source& q : buffer) {
+        if (q.face != f) continue;
+        const std::size_t c = column_of(f, coords(q));
+        if (farther(q, anchor[c])) anchor[c] = &q;
+      }
+      std::vector<const Source*> nearest(nc, nullptr);
+      for (const Source& q : fluid) {
+        const std::size_t c = column_of(f, coords(q));
+        if (!anchor[c] && farther(q, nearest[c])) nearest[c] = &q;
+      }
+      std::vector<Source> made;
+      for (std::size_t c = 0; c < nc; ++c) {
+        const Source* a = anchor[c] ? anchor[c] : nearest[c];
+        if (!a) continue;  // a column without particles gets none
+        Real x[D];
+        for (int e = 0; e < D; ++e) x[e] = coords(*a)[e];
+        for (;;) {
+          x[d] = physics::next_buffer_position(f, x[d], spacing_[d]);
+          const Real b = physics::beyond_face(f, x[d], plane);
+          if (!physics::buffer_keeps(b, buffer_width_)) break;
+          Source q{.old = 0, .created = f, .face = b > 0 ? f : -1};
+          for (int e = 0; e < D; ++e) q.x[e] = x[e];
+          made.push_back(q);
+        }
+      }
+      // Appended after the anchors were used (the anchors point into the lists).
+      for (const Source& q : made) (q.face >= 0 ? buffer : fluid).push_back(q);
+      created += made.size();
+    }
+    if (!changed && created == 0) return false;
+
+    const std::size_t n = fluid.size() + buffer.size();
+    std::vector<Real> u(n * (2 * D + 2));
+    std::vector<std::uint64_t> gid(n);
+    buffer_face_.clear();
+    const std::size_t uw = n * D, um = n * D + n, up = n * D + 2 * n;
+    std::size_t k = 0;
+    for (const auto* list : {&fluid, &buffer})
+      for (const Source& q : *list) {
+        if (q.created < 0) {
+          const std::size_t i = q.old;
+          for (int d = 0; d < D; ++d) u[k * D + d] = state_[i * D + d];
+          u[uw + k] = state_[ow() + i];
+          u[um + k] = state_[om() + i];
+          for (int d = 0; d < D; ++d) u[up + k * D + d] = state_[op() + i * D + d];
+          gid[k] = pts_.gid[i];
+        } else {
+          const auto fi = static_cast<std::size_t>(q.created);
+          const std::size_t c = column_of(q.created, q.x);
+          for (int d = 0; d < D; ++d) u[k * D + d] = q.x[d];
+          u[uw + k] = w0_;
+          gid[k] = next_gid_++;
+          u[um + k] = w0_ * buffer_rho_[fi][c];  // the buffer's state (as below)
+          for (int d = 0; d < D; ++d) u[up + k * D + d] = u[um + k] * buffer_v_[fi][c * D + d];
+        }
+        if (q.face >= 0) {
+          // A buffer particle carries its buffer's state (boundary data, not evolved).
+          const auto fi = static_cast<std::size_t>(q.face);
+          const std::size_t c = column_of(q.face, &u[k * D]);
+          u[um + k] = u[uw + k] * buffer_rho_[fi][c];
+          for (int d = 0; d < D; ++d) u[up + k * D + d] = u[um + k] * buffer_v_[fi][c * D + d];
+          buffer_face_.push_back(q.face);
+        }
+        ++k;
+      }
+    n_ = n;
+    nf_ = fluid.size();
+    pts_.owned = n_;
+    pts_.gid = std::move(gid);
+    state_ = std::move(u);
+    verlet_.invalidate();
+    return true;
+  }
+
+  /// restore() with buffers: the particle count, ids and buffers of checkpoint_extra();
+  /// returns the rest (the reference positions, or nothing).
+  std::span<const Real> restore_particles(std::span<const Real> extra) {
+    if (extra.size() < 3 || static_cast<std::size_t>(extra[0]) != n_ ||
+        static_cast<std::size_t>(extra[1]) > n_ || extra.size() < 3 + n_)
+      throw std::invalid_argument("sph-ale: checkpoint's open-boundary particle data do not match its state");
+    nf_ = static_cast<std::size_t>(extra[1]);
+    next_gid_ = static_cast<std::uint64_t>(extra[2]);
+    pts_.owned = n_;
+    pts_.gid.resize(n_);
+    for (std::size_t i = 0; i < n_; ++i) pts_.gid[i] = static_cast<std::uint64_t>(extra[3 + i]);
+    buffer_face_.clear();
+    for (std::size_t i = nf_; i < n_; ++i) {
+      const int f = buffer_face_at(&state_[i * D]);
+      if (f < 0) throw std::invalid_argument("sph-ale: checkpoint has a buffer particle inside the box");
+      buffer_face_.push_back(f);
+    }
+    h_all_.clear();
+    return extra.subspan(3 + n_);
   }
 
   // ---- obstacles: wall points (docs/theory.md §2.9) ----------------------------------------
@@ -628,9 +902,8 @@ class SphAle final : public Domain, public ParticleCoupling {
   /// surface point of the obstacle they lie deepest in, and the lattice volume w0. Fixed for
   /// the run: nothing of them is checkpointed.
   template <class LatticePoint>
-  void make_wall_points(const Lattice& lat, std::size_t lattice_points, const LatticePoint& lattice_point, Real w0) {
+  void make_wall_points(std::size_t lattice_points, const LatticePoint& lattice_point, Real w0) {
     obstacles_ = set_.obstacles;
-    spacing_ = lat.spacing[0];
     if (obstacles_.empty()) return;
     const Real reach = verlet_.reach();
     for (std::size_t q = 0; q < lattice_points; ++q) {
@@ -744,9 +1017,10 @@ class SphAle final : public Domain, public ParticleCoupling {
     px.resize(n_ * D);
     pvol.resize(n_);
     for (std::size_t i = 0; i < n_; ++i) {
-      const bool shifted = cut && overlap_.w_bar[i] > 0;
+      const bool coupled = cut && i < nf_;  // buffer particles are not coupled (§2.10)
+      const bool shifted = coupled && overlap_.w_bar[i] > 0;
       for (int d = 0; d < D; ++d) px[i * D + d] = shifted ? overlap_.x_bar[i * D + d] : state_[i * D + d];
-      pvol[i] = cut ? std::max<Real>(0.0, overlap_.w_bar[i]) : state_[ow() + i];
+      pvol[i] = coupled ? std::max<Real>(0.0, overlap_.w_bar[i]) : state_[ow() + i];
     }
     // The remote halo (particles of other ranks; none in a serial run) comes before the
     // images, which mirror it too.
@@ -853,7 +1127,7 @@ class SphAle final : public Domain, public ParticleCoupling {
       }
     }
     const Real w_self = kernel_->value(D, h_, 0.0);
-    for (std::size_t i = 0; i < n_; ++i) {
+    for (std::size_t i = 0; i < nf_; ++i) {  // buffer particles [nf_, n_) keep the boundary's v0
       if (shift_k_[i] + vol[i] * w_self < physics::kFullSupport) continue;
       const V dv = physics::shifting_velocity<D>(set_.shifting, h_, eos_.c0, Eigen::Map<const V>(&shift_s_[i * D]));
       const Real a = transport_ramp(state_.data() + i * D);
@@ -1328,6 +1602,12 @@ class SphAle final : public Domain, public ParticleCoupling {
     layer::for_each_owned(n_, parallel_min, [&](std::size_t p) {
       physics::position_rate_and_gravity<D>(v0 + p * D, m[p], gravity_, dx + p * D, dp + p * D);
     });
+    // §2.10: buffer particles move with their buffer's velocity and keep their state.
+    for (std::size_t p = nf_; p < n_; ++p) {
+      dudt[ow() + p] = 0;
+      dudt[om() + p] = 0;
+      for (int d = 0; d < D; ++d) dp[p * D + d] = 0;
+    }
   }
 
   Settings set_;
@@ -1340,7 +1620,6 @@ class SphAle final : public Domain, public ParticleCoupling {
   // Obstacles (docs/theory.md §2.9): wall points (positions, surface normals, volume), the
   // pairs with them and their kernel values, and the Shepard sums of their states.
   std::vector<Obstacle> obstacles_;
-  Real spacing_ = 0;
   std::vector<Real> wall_x_, wall_n_;
   Real wall_w0_ = 0;
   std::vector<std::uint32_t> wall_pairs_;
@@ -1351,6 +1630,20 @@ class SphAle final : public Domain, public ParticleCoupling {
   std::array<BoundarySpec, 2 * D> bc_{};
   std::array<bool, D> periodic_{};
   std::array<bool, 2 * D> buffered_{};
+  // §2.10 open-boundary buffers: faces with one, the buffers' states (buffer_states()),
+  // their width, the lattice spacing and volume of new particles, where the buffers begin
+  // (particles [nf_, n_)), each buffer particle's face, and the next global id.
+  std::array<bool, 2 * D> open_{};
+  bool any_open_ = false;
+  std::array<std::vector<Real>, 2 * D> buffer_rho_{};  // per lattice column of the face
+  std::array<std::vector<Real>, 2 * D> buffer_v_{};    // D per column
+  std::array<Index, D> count_{};
+  Real buffer_width_ = 0;
+  std::array<Real, D> spacing_{};
+  Real w0_ = 0;
+  std::size_t nf_ = 0;
+  std::vector<int> buffer_face_;
+  std::uint64_t next_gid_ = 0;
   V gravity_ = V::Zero();
   V v0_prescribed_ = V::Zero();
   std::shared_ptr<const Kernel> kernel_;
