@@ -342,15 +342,21 @@ inline void mirror_renormalisation(int d, const Real* l_p, Real* l_g) {
 
 // ---- §2.9 wall points of obstacles -----------------------------------------------------------
 
-/// docs/theory.md §2.9 (eq. 2.9a): what fluid particle i, at kernel weight W from wall point
-/// s, adds to the wall point's Shepard sums: W, and W times i's Tait column continued to s
-/// (eq. 2.8a with the separation g . (x_s - x_i)).
+/// docs/theory.md §2.9 (eqs 2.9a-b): what fluid particle i, at kernel weight W from wall
+/// point s, adds to the wall point's Shepard sums: W, W times i's Tait column continued to s
+/// (eq. 2.8a with the separation g . (x_s - x_i)), and W times its v and v0.
+template <int D>
 struct WallSums {
   Real w = 0, rho = 0;
+  V<D> v = V<D>::Zero(), v0 = V<D>::Zero();
 };
-inline void add_to_wall_sums(WallSums& s, Real w, const Tait& eos, Real rho_i, Real g_dx) {
+template <int D, class A, class B>
+inline void add_to_wall_sums(WallSums<D>& s, Real w, const Tait& eos, Real rho_i, Real g_dx, const A& v_i,
+                             const B& v0_i) {
   s.w += w;
   s.rho += w * hydrostatic_image_density(eos, rho_i, g_dx);
+  s.v += w * v_i;
+  s.v0 += w * v0_i;
 }
 
 /// docs/theory.md §2.9 (eq. 2.9b): the wall point's velocity (or v0) from the Shepard mean

@@ -416,8 +416,8 @@ class SphAle final : public Domain, public ParticleCoupling {
         {"points: positions, volumes, rho, v, v0 (particles, ghosts, cells), global ids", pts_.bytes(), "always"},
         {"wall/periodic ghosts", images_.bytes() + capacity_bytes(image_massless_), "boundary faces within a kernel support"},
         {"obstacle wall points: positions, normals, pairs, Shepard sums",
-         capacity_bytes(wall_x_, wall_n_, wall_r_, wall_kernel_, wall_v_) +
-             wall_pairs_.capacity() * sizeof(std::uint32_t) + wall_sums_.capacity() * sizeof(physics::WallSums),
+         capacity_bytes(wall_x_, wall_n_) + wall_pairs_.capacity() * sizeof(std::uint32_t) +
+             wall_sums_.capacity() * sizeof(physics::WallSums<D>),
          obstacles_.empty() ? "not allocated: no obstacles" : std::to_string(pts_.walls) + " wall points"},
         {"Verlet candidates (i, j) and their reference positions", verlet_.bytes(),
          "skin = " + short_number(set_.skin) + " (reused until a particle moves skin R / 2)"},
@@ -427,8 +427,8 @@ class SphAle final : public Domain, public ParticleCoupling {
                        muscl ? "limiter = " + std::string(limiter_names[static_cast<int>(set_.limiter)]) + " (MUSCL)"
                              : "not allocated: limiter = none"},
                       muscl ? pts_.x.size() * (1 + D) * sizeof(Real) : 0),
-        {"particle shifting: kernel values per pair, shift sums", capacity_bytes(shift_w_, shift_s_, shift_k_),
-         set_.shifting > 0 ? "shifting > 0" : "not allocated: shifting = 0"},
+        {"kernel values W per pair (wall points, shifting), shift sums", capacity_bytes(w_, shift_s_, shift_k_),
+         pts_.walls > 0 || set_.shifting > 0 ? "obstacles or shifting > 0" : "not allocated: no obstacles, shifting = 0"},
         {"renormalisation matrices L_i", capacity_bytes(lmat_),
          set_.renormalise ? "renormalise = true" : "not allocated: renormalise = false"},
         {"overlap: w_bar, x_bar, cells, pressure difference terms",
@@ -935,32 +935,23 @@ class SphAle final : public Domain, public ParticleCoupling {
     const std::size_t nw = pts_.walls;
     if (nw == 0) return;
     const std::size_t w0 = pts_.walls_begin();
-    wall_sums_.assign(nw, physics::WallSums{});
-    wall_v_.assign(nw * D * 2, 0.0);  // per wall point: sum W v, then sum W v0
+    wall_sums_.assign(nw, physics::WallSums<D>{});
     const Real* x = pts_.x.data();
-    const Real* rho = pts_.rho.data();
-    const Real* v = pts_.v.data();
-    const Real* v0 = pts_.v0.data();
-    for (std::size_t a = 0; a < wall_pairs_.size(); ++a) {
-      const std::size_t k = wall_pairs_[a];
+    for (const std::uint32_t k : wall_pairs_) {
       const std::size_t i = pairs_.i[k], q = pairs_.j[k] - w0;
-      const Real wk = wall_kernel_[a];
       Real g_dx = 0;
       for (int d = 0; d < D; ++d) g_dx += gravity_[d] * (x[(w0 + q) * D + d] - x[i * D + d]);
-      physics::add_to_wall_sums(wall_sums_[q], wk, eos_, rho[i], g_dx);
-      for (int d = 0; d < D; ++d) {
-        wall_v_[q * 2 * D + d] += wk * v[i * D + d];
-        wall_v_[q * 2 * D + D + d] += wk * v0[i * D + d];
-      }
+      physics::add_to_wall_sums<D>(wall_sums_[q], w_[k], eos_, pts_.rho[i], g_dx, Eigen::Map<const V>(&pts_.v[i * D]),
+                                   Eigen::Map<const V>(&pts_.v0[i * D]));
     }
     for (std::size_t q = 0; q < nw; ++q) {
       const std::size_t p = w0 + q;
-      const physics::WallSums& ws = wall_sums_[q];
+      const physics::WallSums<D>& ws = wall_sums_[q];
       const Eigen::Map<const V> nrm(&wall_n_[q * D]);
       if (ws.w > 0) {
         pts_.rho[p] = ws.rho / ws.w;
-        vec_at(pts_.v, p) = physics::mirrored_velocity<D>(Eigen::Map<const V>(&wall_v_[q * 2 * D]) / ws.w, nrm);
-        vec_at(pts_.v0, p) = physics::mirrored_velocity<D>(Eigen::Map<const V>(&wall_v_[q * 2 * D + D]) / ws.w, nrm);
+        vec_at(pts_.v, p) = physics::mirrored_velocity<D>(ws.v / ws.w, nrm);
+        vec_at(pts_.v0, p) = physics::mirrored_velocity<D>(ws.v0 / ws.w, nrm);
       } else {
         pts_.rho[p] = eos_.rho0;
         vec_at(pts_.v, p).setZero();
@@ -984,18 +975,18 @@ class SphAle final : public Domain, public ParticleCoupling {
     }
   }
 
-  /// The pairs with a wall point and their kernel values W (for wall_states()).
+  /// The pairs with a wall point (for wall_states(); their W is in w_).
   void find_wall_pairs() {
     wall_pairs_.clear();
     if (pts_.walls == 0) return;
-    wall_r_.clear();
     for (std::size_t k = 0; k < pairs_.size(); ++k)
-      if (pts_.is_wall(pairs_.j[k])) {
-        wall_pairs_.push_back(static_cast<std::uint32_t>(k));
-        wall_r_.push_back(pairs_.r[k]);
-      }
-    wall_kernel_.resize(wall_r_.size());
-    if (!wall_r_.empty()) kernel_->evaluate(D, h_, wall_r_.size(), wall_r_.data(), wall_kernel_.data(), nullptr);
+      if (pts_.is_wall(pairs_.j[k])) wall_pairs_.push_back(static_cast<std::uint32_t>(k));
+  }
+
+  /// Particle shifting runs with this geometry (docs/theory.md §2.4; the scene checks
+  /// refuse it with an FV block, and an overlap set by hand skips it).
+  [[nodiscard]] bool shifting_now() const {
+    return set_.shifting > 0 && set_.transport == Transport::lagrangian && !overlap_active_;
   }
 
   // ---- geometry: points, images, pairs, kernel gradients --------------------------------
@@ -1078,11 +1069,17 @@ class SphAle final : public Domain, public ParticleCoupling {
 
     const std::size_t npair = pairs_.size();
     grow(g_, npair);
+    // W itself only for the wall points' states and the shifting (one call gives both).
+    Real* w = nullptr;
+    if (pts_.walls > 0 || shifting_now()) {
+      grow(w_, npair);
+      w = w_.data();
+    }
     // One batched kernel call per thread, on a contiguous slice of the pairs.
 #pragma omp parallel if (npair > parallel_min)
     {
       const auto [k0, k1] = thread_slice(npair);
-      if (k1 > k0) kernel_->evaluate(D, h_, k1 - k0, pairs_.r.data() + k0, nullptr, g_.data() + k0);
+      if (k1 > k0) kernel_->evaluate(D, h_, k1 - k0, pairs_.r.data() + k0, w ? w + k0 : nullptr, g_.data() + k0);
     }
     // Stored as g = -dW/dr >= 0 and unit normals n = (x_j - x_i)/r, so gradW_ij = g n.
 #pragma omp parallel for schedule(static) if (npair > parallel_min)
@@ -1091,8 +1088,7 @@ class SphAle final : public Domain, public ParticleCoupling {
       const Real inv = 1.0 / pairs_.r[k];
       for (int d = 0; d < D; ++d) pairs_.dx[k * D + d] *= inv;
     }
-    // (The scene checks refuse shifting with an FV block; an overlap set by hand skips it.)
-    if (set_.shifting > 0 && set_.transport == Transport::lagrangian && !overlap_active_) shift_particles();
+    if (shifting_now()) shift_particles();
     index_.build(pairs_.i, pairs_.j, n_, parallel_min, /*transpose=*/false);  // every sum is a scatter
     if (set_.renormalise) renormalisation();
     if (set_.renormalise && moment_scatter_.stopped()) {
@@ -1111,8 +1107,6 @@ class SphAle final : public Domain, public ParticleCoupling {
   /// rebuilt from v each time (calling it twice changes nothing).
   void shift_particles() {
     const std::size_t npair = pairs_.size();
-    shift_w_.resize(npair);
-    if (npair > 0) kernel_->evaluate(D, h_, npair, pairs_.r.data(), shift_w_.data(), nullptr);
     shift_s_.assign(n_ * D, 0.0);
     shift_k_.assign(n_, 0.0);
     const Real* vol = pts_.volume.data();
@@ -1120,10 +1114,10 @@ class SphAle final : public Domain, public ParticleCoupling {
       const std::size_t i = pairs_.i[k], j = pairs_.j[k];
       const V gw = g_[k] * Eigen::Map<const V>(&pairs_.dx[k * D]);
       vec_at(shift_s_, i) += vol[j] * gw;
-      shift_k_[i] += vol[j] * shift_w_[k];
+      shift_k_[i] += vol[j] * w_[k];
       if (j < n_) {
         vec_at(shift_s_, j) -= vol[i] * gw;
-        shift_k_[j] += vol[i] * shift_w_[k];
+        shift_k_[j] += vol[i] * w_[k];
       }
     }
     const Real w_self = kernel_->value(D, h_, 0.0);
@@ -1623,8 +1617,7 @@ class SphAle final : public Domain, public ParticleCoupling {
   std::vector<Real> wall_x_, wall_n_;
   Real wall_w0_ = 0;
   std::vector<std::uint32_t> wall_pairs_;
-  std::vector<Real> wall_r_, wall_kernel_, wall_v_;
-  std::vector<physics::WallSums> wall_sums_;
+  std::vector<physics::WallSums<D>> wall_sums_;
   Tait eos_;
   Box bounds_;
   std::array<BoundarySpec, 2 * D> bc_{};
@@ -1663,6 +1656,7 @@ class SphAle final : public Domain, public ParticleCoupling {
   layer::VerletPairs<D> verlet_;
   layer::PairList<D> pairs_;  // within R; dx holds unit normals after build_geometry()
   std::vector<Real> g_;       // -dW/dr per pair
+  std::vector<Real> w_;       // W per pair, when wall points or shifting need it
   layer::PairIndex index_;
   Scatter scatter_;
   GradientScatter grad_scatter_;
@@ -1674,7 +1668,7 @@ class SphAle final : public Domain, public ParticleCoupling {
 
   Overlap overlap_;
   std::vector<Real> search_cells_x_;  ///< the cells' positions at the last neighbour search
-  std::vector<Real> shift_w_, shift_s_, shift_k_;  ///< shift_particles(): W per pair, S_i, kernel sums
+  std::vector<Real> shift_s_, shift_k_;  ///< shift_particles(): S_i and the kernel sums
   bool overlap_active_ = false;
   bool geometry_overlap_ = false;
   bool geometry_dirty_ = true;
