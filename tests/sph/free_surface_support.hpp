@@ -88,6 +88,15 @@ inline Real tait_column_pressure(Real depth) {
   return eos.pressure(eos.rho0 * std::pow(q, 1.0 / (eos.gamma - 1.0)));
 }
 
+/// A 1 x 0.6 m box (spacing 1 / particles, 0.05 by default) with water at hydrostatic rest to
+/// 0.5 m, default boundary faces; `extra` goes into [domains.water].
+inline std::string box_scene(const std::string& extra, int particles = 20) {
+  return "[run]\ndimension = 2\nend_time = 0.01\n\n[fluid]\nc0 = 20.0\ngravity = [0.0, -9.81]\n\n"
+         "[geometry]\nlower = [0.0, 0.0]\nupper = [1.0, 0.6]\n\n[initial]\ntype = \"hydrostatic\"\nsurface = 0.5\n\n"
+         "[domains.water]\nsolver = \"sph-ale\"\nparticles = " +
+         std::to_string(particles) + "\n" + extra;
+}
+
 /// A 1 x 0.5 x 1.2 m tank filled to 1 m (20 x 10 x 20 particles, dx = 0.05 m), walls on every
 /// face, g along -z, at hydrostatic rest, run to `end_time` seconds.
 inline std::string tank_3d_scene(const std::string& end_time) {

@@ -29,13 +29,6 @@ using namespace free_surface_test;
 using pelton::Real;
 using pelton_test::run_shell;
 
-std::string box_scene(const std::string& blocks, int particles = 20) {
-  return "[run]\ndimension = 2\nend_time = 0.01\n\n[fluid]\nc0 = 20.0\ngravity = [0.0, -9.81]\n\n"
-         "[geometry]\nlower = [0.0, 0.0]\nupper = [1.0, 0.6]\n\n[initial]\ntype = \"hydrostatic\"\nsurface = 0.5\n\n"
-         "[domains.water]\nsolver = \"sph-ale\"\nparticles = " +
-         std::to_string(particles) + "\n" + blocks;
-}
-
 TEST(FluidBlocks, ParticlesFillTheUnionOfTheBlocksOnTheBoxLattice) {
   // Spacing 0.05 (20 along x, 12 along y). Two overlapping blocks: [0, 0.3] x [0, 0.5]
   // holds 6 x 10 lattice centres, [0.2, 0.6] x [0, 0.2] holds 8 x 4, 2 x 4 of them shared.

@@ -24,14 +24,6 @@ namespace {
 using namespace free_surface_test;
 using pelton::Real;
 
-/// A 1 x 0.6 tank (spacing 0.05: 20 x 12 lattice points), water to 0.5 m, at rest.
-std::string box_scene(const std::string& extra, int particles = 20) {
-  return "[run]\ndimension = 2\nend_time = 0.01\n\n[fluid]\nc0 = 20.0\ngravity = [0.0, -9.81]\n\n"
-         "[geometry]\nlower = [0.0, 0.0]\nupper = [1.0, 0.6]\n\n[initial]\ntype = \"hydrostatic\"\nsurface = 0.5\n\n"
-         "[domains.water]\nsolver = \"sph-ale\"\nparticles = " +
-         std::to_string(particles) + "\n" + extra;
-}
-
 TEST(Obstacles, LatticePointsInsideAnObstacleHoldNoParticle) {
   // Spacing 0.05. The block [0.2, 0.4] x [0, 0.2] holds 4 x 4 lattice centres, the disc of
   // radius 0.1 about (0.7, 0.3) holds the 12 centres (0.625 + 0.05 i, 0.225 + 0.05 j) within
