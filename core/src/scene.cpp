@@ -1416,22 +1416,24 @@ class SceneBuilder {
       }
     }
 
-    // Obstacles of an sph-ale domain (docs/scenes.md "Obstacles") beside FV blocks: the
-    // cells in an overlap would need wall points of their own, which they do not have yet.
+    // What an sph-ale domain cannot do beside FV blocks yet (docs/scenes.md): shifting (the
+    // overlap breaks the partition its sum measures) and obstacles (the cells in an overlap
+    // would need wall points of their own).
     const bool meshes = std::any_of(costs.begin(), costs.end(), [](const DomainCost& c) { return !c.particles; });
-    for (const DomainCost& c : costs)
-      if (meshes && c.particles && c.p.has("shifting") && c.p.real("shifting") > 0)
+    for (const DomainCost& c : costs) {
+      if (!meshes || !c.particles) continue;
+      if (c.p.has("shifting") && c.p.real("shifting") > 0)
         v_.error(c.p.pos("shifting"),
                  fmt::format("{}.shifting: particle shifting in a scene with FV blocks is not supported yet (the "
                              "overlap's volumes do not partition the kernel support, so every particle near a "
                              "block would be shifted); set it to 0 or remove the FV domains",
                              c.p.path()));
-    for (const DomainCost& c : costs)
-      if (meshes && c.particles && c.p.has("obstacle") && !c.p.tables("obstacle").empty())
+      if (c.p.has("obstacle") && !c.p.tables("obstacle").empty())
         v_.error(c.p.pos("obstacle"),
                  fmt::format("{}.obstacle: obstacles in a scene with FV blocks are not supported yet (cells in an "
                              "overlap have no wall points); remove the obstacles or the FV domains",
                              c.p.path()));
+    }
 
     // Time steps: the run loop's steps take the particle domains' dt when sub-cycling (the
     // FV domains then take their own sub-steps), else the smallest dt of all.
