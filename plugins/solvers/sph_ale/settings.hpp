@@ -117,6 +117,25 @@ struct Lattice {
       if (__builtin_mul_overflow(t, count[d], &t)) return std::numeric_limits<Index>::max();
     return t;
   }
+  /// The centre of lattice cell k (one index per axis) of the box b.
+  [[nodiscard]] std::array<Real, 3> centre(const Box& b, const std::array<std::size_t, 3>& k, int dim) const {
+    std::array<Real, 3> x{0, 0, 0};
+    for (int d = 0; d < dim; ++d) {
+      const auto a = static_cast<std::size_t>(d);
+      x[a] = b.lower[a] + (static_cast<Real>(k[a]) + 0.5) * spacing[a];
+    }
+    return x;
+  }
+  /// The centre of lattice point `index` in x-fastest order.
+  [[nodiscard]] std::array<Real, 3> point(const Box& b, std::size_t index, int dim) const {
+    std::array<std::size_t, 3> k{0, 0, 0};
+    for (int d = 0; d < dim; ++d) {
+      const auto c = static_cast<std::size_t>(count[static_cast<std::size_t>(d)]);
+      k[static_cast<std::size_t>(d)] = index % c;
+      index /= c;
+    }
+    return centre(b, k, dim);
+  }
 };
 
 /// A lattice point x is fluid: inside one of the regions (closed boxes), or no regions.
@@ -147,20 +166,32 @@ inline Lattice make_lattice(int dim, const Box& b, Index particles) {
   return l;
 }
 
-/// Lattice points (cell centres lower + (k + 1/2) spacing) inside the closed box r: the
-/// product over the axes of the indices k whose centre lies in [r.lower, r.upper].
-inline Index lattice_points_in(int dim, const Box& b, const Lattice& l, const Box& r) {
-  Index t = 1;
+/// The lattice indices whose cell centres (lower + (k + 1/2) spacing) lie in the closed box r,
+/// per axis: the first index and the count (0: none along that axis).
+struct LatticeRange {
+  std::array<std::size_t, 3> first{0, 0, 0}, count{1, 1, 1};
+};
+inline LatticeRange lattice_range(int dim, const Box& b, const Lattice& l, const Box& r) {
+  LatticeRange out;
   for (int d = 0; d < dim; ++d) {
     const auto a = static_cast<std::size_t>(d);
     const Real s = l.spacing[a];
     const Real lo = std::ceil((r.lower[a] - b.lower[a]) / s - 0.5);
     const Real hi = std::floor((r.upper[a] - b.lower[a]) / s - 0.5);
     const Real k0 = std::max<Real>(lo, 0.0), k1 = std::min<Real>(hi, static_cast<Real>(l.count[a] - 1));
-    if (!(k1 >= k0)) return 0;
-    const auto c = static_cast<Index>(k1 - k0) + 1;
-    if (__builtin_mul_overflow(t, c, &t)) return std::numeric_limits<Index>::max();
+    out.first[a] = k1 >= k0 ? static_cast<std::size_t>(k0) : 0;
+    out.count[a] = k1 >= k0 ? static_cast<std::size_t>(k1 - k0) + 1 : 0;  // NaN: none
   }
+  return out;
+}
+
+/// The number of lattice points inside the closed box r (saturating at the largest Index).
+inline Index lattice_points_in(int dim, const Box& b, const Lattice& l, const Box& r) {
+  const LatticeRange range = lattice_range(dim, b, l, r);
+  Index t = 1;
+  for (int d = 0; d < dim; ++d)
+    if (__builtin_mul_overflow(t, static_cast<Index>(range.count[static_cast<std::size_t>(d)]), &t))
+      return std::numeric_limits<Index>::max();
   return t;
 }
 

@@ -112,15 +112,7 @@ class SphAle final : public Domain, public ParticleCoupling {
     for (int d = 0; d < D; ++d) w0 *= lat.spacing[d];
 
     // The lattice points in the fluid regions (all of them without regions), x fastest.
-    const auto lattice_point = [&](std::size_t index) {
-      std::array<Real, 3> x{0, 0, 0};
-      for (int d = 0; d < D; ++d) {
-        const auto c = static_cast<std::size_t>(lat.count[d]);
-        x[d] = bounds_.lower[d] + (static_cast<Real>(index % c) + 0.5) * lat.spacing[d];
-        index /= c;
-      }
-      return x;
-    };
+    const auto lattice_point = [&](std::size_t index) { return lat.point(bounds_, index, D); };
     std::vector<std::size_t> fluid_points;
     const bool all_fluid = s.fluid.empty() && s.obstacles.empty();
     if (!all_fluid) {

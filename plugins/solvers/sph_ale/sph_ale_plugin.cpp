@@ -233,25 +233,20 @@ bool check_obstacles(const pelton::Params& p, const pelton::Context& ctx, Real s
     if (!ok) continue;
     // A lattice point inside (else it would silently be no obstacle at all): the lattice
     // indices of its bounding box clipped to the box, scanned until one is inside.
-    std::array<std::size_t, 3> k0{}, kn{1, 1, 1};
+    pelton::Box bbox;
+    for (std::size_t d = 0; d < dim; ++d) bbox.lower[d] = lo[d], bbox.upper[d] = hi[d];
+    const pelton::sph::LatticeRange range = pelton::sph::lattice_range(ctx.dim, ctx.bounds, l, bbox);
     std::size_t total = 1;
-    for (std::size_t d = 0; d < dim; ++d) {
-      const Real sp = l.spacing[d];
-      const Real a = std::max<Real>(0.0, std::ceil((lo[d] - ctx.bounds.lower[d]) / sp - 0.5));
-      const Real b = std::min<Real>(static_cast<Real>(l.count[d] - 1), std::floor((hi[d] - ctx.bounds.lower[d]) / sp - 0.5));
-      k0[d] = static_cast<std::size_t>(a);
-      kn[d] = b >= a ? static_cast<std::size_t>(b - a) + 1 : 0;
-      total *= kn[d];
-    }
+    for (std::size_t d = 0; d < dim; ++d) total *= range.count[d];
     bool inside = false;
     for (std::size_t q = 0; q < total && !inside; ++q) {
-      std::array<Real, 3> x{};
+      std::array<std::size_t, 3> cell{};
       std::size_t index = q;
       for (std::size_t d = 0; d < dim; ++d) {
-        x[d] = ctx.bounds.lower[d] + (static_cast<Real>(k0[d] + index % kn[d]) + 0.5) * l.spacing[d];
-        index /= kn[d];
+        cell[d] = range.first[d] + index % range.count[d];
+        index /= range.count[d];
       }
-      inside = ob.contains(x.data(), ctx.dim);
+      inside = ob.contains(l.centre(ctx.bounds, cell, ctx.dim).data(), ctx.dim);
     }
     if (!inside)
       out.push_back(o.diag(where, fmt::format("{}: the obstacle holds no lattice point (spacing {:.6g} m along x): it "
@@ -263,13 +258,7 @@ bool check_obstacles(const pelton::Params& p, const pelton::Context& ctx, Real s
   const auto n = static_cast<std::size_t>(l.total(ctx.dim));
   bool fluid_left = false;
   for (std::size_t q = 0; q < n && !fluid_left; ++q) {
-    std::array<Real, 3> x{};
-    std::size_t index = q;
-    for (std::size_t d = 0; d < dim; ++d) {
-      const auto c = static_cast<std::size_t>(l.count[d]);
-      x[d] = ctx.bounds.lower[d] + (static_cast<Real>(index % c) + 0.5) * l.spacing[d];
-      index /= c;
-    }
+    const std::array<Real, 3> x = l.point(ctx.bounds, q, ctx.dim);
     fluid_left = pelton::sph::in_fluid(s.fluid, x.data(), ctx.dim) &&
                  pelton::sph::obstacle_at(s.obstacles, x.data(), ctx.dim) < 0;
   }
