@@ -115,16 +115,27 @@ class SphAle final : public Domain, public ParticleCoupling {
     const auto lattice_point = [&](std::size_t index) { return lat.point(bounds_, index, D); };
     std::vector<std::size_t> fluid_points;
     const bool all_fluid = s.fluid.empty() && s.obstacles.empty();
+    // One pass over the lattice: fluid points outside the obstacles, and the wall points
+    // (docs/theory.md §2.9): the points inside an obstacle and within the neighbour reach
+    // of its surface (deeper ones are nobody's neighbours), with the normal of the nearest
+    // surface point of the obstacle they lie deepest in. Fixed for the run: nothing of them
+    // is checkpointed.
+    obstacles_ = s.obstacles;
     if (!all_fluid) {
       for (std::size_t q = 0; q < lattice_points; ++q) {
         const std::array<Real, 3> x = lattice_point(q);
-        if (in_fluid(s.fluid, x.data(), D) && obstacle_at(s.obstacles, x.data(), D) < 0) fluid_points.push_back(q);
+        const auto [depth, which] = deepest_obstacle(x.data());
+        if (depth >= 0) {
+          if (depth < verlet_.reach()) add_wall_point(x.data(), which);
+        } else if (in_fluid(s.fluid, x.data(), D)) {
+          fluid_points.push_back(q);
+        }
       }
       if (fluid_points.empty())
         throw std::invalid_argument(s.obstacles.empty() ? "sph-ale: the fluid regions hold no lattice point"
                                                         : "sph-ale: every fluid lattice point lies inside an obstacle");
     }
-    make_wall_points(lattice_points, lattice_point, w0);
+    pts_.walls = wall_x_.size() / D;
     n_ = all_fluid ? lattice_points : fluid_points.size();
     nf_ = n_;
     pts_.owned = n_;
@@ -889,33 +900,25 @@ class SphAle final : public Domain, public ParticleCoupling {
   }
 
   // ---- obstacles: wall points (docs/theory.md §2.9) ----------------------------------------
-  /// The wall points: the lattice points inside an obstacle and within the neighbour reach
-  /// of its surface (deeper ones are nobody's neighbours), with the normal of the nearest
-  /// surface point of the obstacle they lie deepest in, and the lattice volume w0. Fixed for
-  /// the run: nothing of them is checkpointed.
-  template <class LatticePoint>
-  void make_wall_points(std::size_t lattice_points, const LatticePoint& lattice_point, Real w0) {
-    obstacles_ = set_.obstacles;
-    if (obstacles_.empty()) return;
-    const Real reach = verlet_.reach();
-    for (std::size_t q = 0; q < lattice_points; ++q) {
-      const std::array<Real, 3> x = lattice_point(q);
-      Real deepest = -std::numeric_limits<Real>::infinity();
-      std::size_t which = 0;
-      for (std::size_t k = 0; k < obstacles_.size(); ++k) {
-        const Real depth = obstacles_[k].depth(x.data(), D);
-        if (depth > deepest) deepest = depth, which = k;
-      }
-      if (!(deepest >= 0 && deepest < reach)) continue;
-      std::array<Real, 3> nrm{0, 0, 0};
-      obstacles_[which].normal(x.data(), D, nrm.data());
-      for (int d = 0; d < D; ++d) {
-        wall_x_.push_back(x[static_cast<std::size_t>(d)]);
-        wall_n_.push_back(nrm[static_cast<std::size_t>(d)]);
-      }
+  /// The obstacle x lies deepest in and that depth (< 0: outside every obstacle).
+  [[nodiscard]] std::pair<Real, std::size_t> deepest_obstacle(const Real* x) const {
+    Real deepest = -std::numeric_limits<Real>::infinity();
+    std::size_t which = 0;
+    for (std::size_t k = 0; k < obstacles_.size(); ++k) {
+      const Real depth = obstacles_[k].depth(x, D);
+      if (depth > deepest) deepest = depth, which = k;
     }
-    wall_w0_ = w0;
-    pts_.walls = wall_x_.size() / D;
+    return {deepest, which};
+  }
+
+  /// A wall point at x, with the normal of obstacle `which`'s surface point nearest to it.
+  void add_wall_point(const Real* x, std::size_t which) {
+    std::array<Real, 3> nrm{0, 0, 0};
+    obstacles_[which].normal(x, D, nrm.data());
+    for (int d = 0; d < D; ++d) {
+      wall_x_.push_back(x[d]);
+      wall_n_.push_back(nrm[static_cast<std::size_t>(d)]);
+    }
   }
 
   /// docs/theory.md §2.9 (eqs 2.9a-b): the wall points' states, from the fluid particles
@@ -1013,7 +1016,7 @@ class SphAle final : public Domain, public ParticleCoupling {
     pts_.exchange(*comm_, pvol, 1);
     // The obstacles' wall points (fixed) before the images, which mirror them too.
     std::copy(wall_x_.begin(), wall_x_.end(), px.begin() + static_cast<std::ptrdiff_t>(pts_.walls_begin() * D));
-    std::fill(pvol.begin() + static_cast<std::ptrdiff_t>(pts_.walls_begin()), pvol.end(), wall_w0_);
+    std::fill(pvol.begin() + static_cast<std::ptrdiff_t>(pts_.walls_begin()), pvol.end(), w0_);  // the lattice's
     // The candidates are reused while no particle's effective position (x_bar where cut)
     // has moved skin R / 2 and the external points (the overlap's cells, fixed) are the ones
     // of the search: then every pair closer than R is a candidate, as without an overlap.
@@ -1603,11 +1606,10 @@ class SphAle final : public Domain, public ParticleCoupling {
   std::vector<typename layer::MirrorImages<D>::Image> cell_images_;
   /// Per image: it carries no mass (mark_massless_images()).
   std::vector<char> image_massless_;
-  // Obstacles (docs/theory.md §2.9): wall points (positions, surface normals, volume), the
-  // pairs with them and their kernel values, and the Shepard sums of their states.
+  // Obstacles (docs/theory.md §2.9): wall points (positions, surface normals; the lattice
+  // volume w0_), the pairs with them, and the Shepard sums of their states.
   std::vector<Obstacle> obstacles_;
   std::vector<Real> wall_x_, wall_n_;
-  Real wall_w0_ = 0;
   std::vector<std::uint32_t> wall_pairs_;
   std::vector<physics::WallSums<D>> wall_sums_;
   Tait eos_;
