@@ -15,6 +15,10 @@ option(PELTON_WERROR "Treat warnings as errors on Pelton's own code" ON)
 option(PELTON_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(PELTON_BUILD_TESTS "Build the test suite" ON)
 option(PELTON_BUILD_BENCHMARKS "Build the Google Benchmark programs" OFF)
+# Distributed runs (docs/adr/0012-distributed-runs.md): AUTO builds them when MPI is found,
+# ON requires it, OFF leaves it out (a build without MPI runs every serial test).
+set(PELTON_MPI AUTO CACHE STRING "Build distributed runs with MPI: AUTO, ON or OFF")
+set_property(CACHE PELTON_MPI PROPERTY STRINGS AUTO ON OFF)
 
 include(GNUInstallDirs)
 
@@ -35,6 +39,19 @@ find_package(tomlplusplus REQUIRED)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 2 REQUIRED CONFIG)
+set(PELTON_WITH_MPI OFF)
+set(MPI_CXX_SKIP_MPICXX ON)  # the C API from C++: no deprecated C++ bindings
+if(NOT PELTON_MPI STREQUAL "OFF")
+  if(PELTON_MPI STREQUAL "ON")
+    find_package(MPI REQUIRED COMPONENTS CXX)
+  else()
+    find_package(MPI COMPONENTS CXX)
+  endif()
+  if(MPI_CXX_FOUND)
+    set(PELTON_WITH_MPI ON)
+  endif()
+endif()
+message(STATUS "Pelton: distributed runs (MPI): ${PELTON_WITH_MPI}")
 
 # Build tree mirrors the install tree, so the binary finds its plugins the same way in
 # both: <prefix>/bin/pelton and <prefix>/lib/pelton/plugins/*.so

@@ -16,6 +16,10 @@ target_compile_definitions(pelton_core PRIVATE PELTON_BUILDING_CORE PELTON_PLUGI
 set_target_properties(pelton_core PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
                                               EXPORT_NAME core OUTPUT_NAME pelton_core)
 pelton_target_warnings(pelton_core)
+if(PELTON_WITH_MPI)
+  target_link_libraries(pelton_core PRIVATE MPI::MPI_CXX)
+  set_source_files_properties("${CMAKE_CURRENT_SOURCE_DIR}/src/mpi.cpp" PROPERTIES COMPILE_DEFINITIONS PELTON_WITH_MPI)
+endif()
 
 install(TARGETS pelton_core EXPORT PeltonTargets
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}

@@ -29,6 +29,7 @@
 #include "pelton/checkpoint.hpp"
 #include "pelton/conformance.hpp"
 #include "pelton/log.hpp"
+#include "pelton/mpi.hpp"
 #include "pelton/output.hpp"
 #include "pelton/parallel.hpp"
 #include "pelton/registry.hpp"
@@ -48,7 +49,16 @@ constexpr int kOk = 0, kSelftestFailed = 1, kBadInput = 2, kNumerical = 3, kSyst
 constexpr std::size_t kMaxReferencePoints = 100000000;  ///< `pelton reference`: rows at most
 
 /// Every message that quotes user input is printed through escape_user.
-void print_error(const std::string& message) { std::cerr << escape_user(message) << "\n"; }
+/// A distributed run (mpirun): rank 0 reports what every rank finds alike (a scene error),
+/// the others stay quiet until the ranks depend on each other (g_ranks_coupled): then an
+/// error is one rank's own, reported by it, and ends every rank (mpi::Session::abort).
+bool g_quiet_rank = false;
+bool g_ranks_coupled = false;
+
+void print_error(const std::string& message) {
+  if (g_quiet_rank && !g_ranks_coupled) return;
+  std::cerr << escape_user(message) << "\n";
+}
 
 /// libgomp reads OMP_WAIT_POLICY and GOMP_SPINCOUNT once, before main(). Its default spins
 /// at every barrier, which on a loaded machine makes 2 threads several times slower than
@@ -137,6 +147,7 @@ Scene load_recorded(const fs::path& summary, const std::vector<std::string>& ext
 }
 
 void print_diagnostics(const SceneError& e) {
+  if (g_quiet_rank) return;
   for (const auto& d : e.diagnostics()) std::cerr << d.str() << "\n";
   std::cerr << fmt::format("{} error{} in scene; nothing was run\n", e.diagnostics().size(),
                            e.diagnostics().size() == 1 ? "" : "s");
@@ -215,10 +226,12 @@ int cmd_run(const std::string& scene_file, const std::vector<std::string>& sets,
     }
   }
   opt.output_dir = output;
-  opt.progress = progress;
+  opt.progress = progress && world_communicator()->rank() == 0;
   ctl.interrupt = &g_signal;
   install_signal_handlers();
+  g_ranks_coupled = world_communicator()->size() > 1;
   const RunResult r = sim.run(opt, ctl);
+  g_ranks_coupled = false;
   std::string summary = fmt::format("{} steps to t = {:.6g} s in {:.3f} s ({:.3g} point-steps/s)", r.steps,
                                     r.end_time, r.wall_time_s,
                                     r.wall_time_s > 0 ? static_cast<double>(r.steps * r.points) / r.wall_time_s : 0.0);
@@ -494,8 +507,19 @@ int cmd_selftest(const std::vector<std::string>& only) {
 
 }  // namespace
 
+int run_main(int argc, char** argv);
+
 int main(int argc, char** argv) {
   choose_wait_policy(argv);
+  // MPI when an MPI launcher started this process (docs/adr/0012-distributed-runs.md).
+  const pelton::mpi::Session mpi_session(argc, argv);
+  g_quiet_rank = world_communicator()->rank() > 0;
+  const int code = run_main(argc, argv);
+  if (g_ranks_coupled && world_communicator()->size() > 1) mpi_session.abort(code);  // one rank's error
+  return code;
+}
+
+int run_main(int argc, char** argv) {
   CLI::App app{"Pelton: coupled SPH-ALE / finite-volume flow simulation"};
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string("pelton ") + PELTON_VERSION_STRING);
@@ -560,7 +584,8 @@ int main(int argc, char** argv) {
     print_error(fmt::format("pelton: error: unknown --log-level '{}' (valid: trace, debug, info, warn, error, off)", log_level));
     return kBadInput;
   }
-  if (!thread_setup_warning().empty()) log().warn("{}", thread_setup_warning());
+  if (g_quiet_rank && (log_level == "info" || log_level == "debug" || log_level == "trace")) (void)set_log_level("warn");
+  if (!thread_setup_warning().empty() && !g_quiet_rank) log().warn("{}", thread_setup_warning());
   follow_load();
   try {
     if (study_action) return study_action();

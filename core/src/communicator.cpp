@@ -119,6 +119,25 @@ Real ExactSum::value() const {
   return negative ? -r : r;
 }
 
+void ExactSum::to_wire(std::int64_t* out) const {
+  for (std::size_t k = 0; k < kLimbs; ++k) out[k] = limbs_[k];
+  out[kLimbs] = static_cast<std::int64_t>(count_);
+  out[kLimbs + 1] = (nan_ ? 1 : 0) | (pos_inf_ ? 2 : 0) | (neg_inf_ ? 4 : 0) | (only_negative_zeros_ ? 8 : 0);
+}
+
+ExactSum ExactSum::from_wire(const std::int64_t* in) {
+  ExactSum s;
+  for (std::size_t k = 0; k < kLimbs; ++k) s.limbs_[k] = in[k];
+  s.count_ = static_cast<std::uint64_t>(in[kLimbs]);
+  const std::int64_t f = in[kLimbs + 1];
+  s.nan_ = (f & 1) != 0;
+  s.pos_inf_ = (f & 2) != 0;
+  s.neg_inf_ = (f & 4) != 0;
+  s.only_negative_zeros_ = (f & 8) != 0;
+  s.pending_ = 1;  // limbs as sent: not necessarily normalised
+  return s;
+}
+
 void Communicator::sum(std::span<Real> partials) const {
   std::vector<ExactSum> acc;
   acc.reserve(partials.size());
@@ -146,5 +165,19 @@ std::shared_ptr<Communicator> serial_communicator() {
   static const std::shared_ptr<Communicator> comm = std::make_shared<SerialCommunicator>();
   return comm;
 }
+
+namespace {
+std::shared_ptr<Communicator>& world_slot() {
+  static std::shared_ptr<Communicator> world;
+  return world;
+}
+}  // namespace
+
+std::shared_ptr<Communicator> world_communicator() {
+  const auto& w = world_slot();
+  return w ? w : serial_communicator();
+}
+
+void set_world_communicator(std::shared_ptr<Communicator> comm) { world_slot() = std::move(comm); }
 
 }  // namespace pelton

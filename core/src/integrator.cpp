@@ -52,7 +52,9 @@ std::optional<StepFailure> Integrator::step(std::span<Domain* const> domains,
     k_[d].resize(u.size());
   }
   const auto all = stages_of(scheme_);
+  const bool distributed = comm_ && comm_->size() > 1;
   for (std::size_t s = 0; s < all.size(); ++s) {
+    std::optional<StepFailure> failed;
     const Stage& st = all[s];
     const Real ts = t + st.c * dt;
     // The state written by this stage approximates the solution at the next stage's time.
@@ -70,8 +72,18 @@ std::optional<StepFailure> Integrator::step(std::span<Domain* const> domains,
         // A domain that saw the stop request (Context::stop_requested) returns early with a
         // failure: the step is abandoned, not failed.
         if (stop_ && stop_()) sf.abandoned = true, sf.has_point = sf.has_state = false;
-        return sf;
+        if (!distributed) return sf;
+        // The other domains' right-hand sides still run: their halo exchanges pair with
+        // the other ranks'.
+        if (!failed) failed = std::move(sf);
       }
+    }
+    if (distributed && comm_->any(failed.has_value())) {
+      if (failed) return failed;
+      StepFailure sf{"", Failure{"failure on another rank"}};
+      sf.has_point = sf.has_state = false;
+      sf.remote = true;
+      return sf;
     }
     for (std::size_t d = 0; d < nd; ++d) {
       auto u = domains[d]->state();

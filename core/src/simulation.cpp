@@ -300,6 +300,7 @@ Simulation::Simulation(const Scene& scene, Registry& registry)
     for (auto& [n, d] : domains_) ptrs.emplace_back(n, d.get());
     coupling_ = std::make_unique<CouplingManager>(cp, std::move(ptrs), interpolator_, ctx_);
   }
+  check_distributed();
   // A front probe measures particles: a scene without them has no front to follow.
   bool particles = false;
   for (auto& [n, d] : domains_) particles = particles || d->particle_coupling() != nullptr;
@@ -333,7 +334,91 @@ Samples Simulation::sample_range(std::size_t k, std::size_t begin, std::size_t e
   return coupling_ ? coupling_->sample_range(n, begin, end) : d->sample_range(begin, end);
 }
 
+Samples Simulation::gathered_samples(std::size_t k) const {
+  const Communicator& comm = *ctx_.comm;
+  const std::size_t n = domains_[k].second->points();
+  const Samples mine = sample_range(k, 0, n);
+  const auto D = static_cast<std::size_t>(ctx_.dim);
+  std::vector<std::size_t> counts;
+  std::vector<std::uint64_t> ids(mine.id);
+  if (ids.empty()) {  // a domain whose points are not renumbered: rank order
+    ids.resize(n);
+    const std::uint64_t first = comm.first_global_id(n);
+    for (std::size_t i = 0; i < n; ++i) ids[i] = first + i;
+  }
+  std::vector<std::uint64_t> all_ids;
+  comm.gather(std::span<const std::uint64_t>(ids), all_ids, counts);
+  Samples out;
+  out.dim = ctx_.dim;
+  const auto field = [&](const std::vector<Real>& v, std::vector<Real>& into) { comm.gather(std::span<const Real>(v), into, counts); };
+  Samples raw;
+  field(mine.x, raw.x);
+  field(mine.weight, raw.weight);
+  field(mine.rho, raw.rho);
+  field(mine.p, raw.p);
+  field(mine.v, raw.v);
+  field(mine.volume, raw.volume);
+  if (comm.rank() != 0) return out;
+  // Global-id order: the order of the serial run's points.
+  std::vector<std::size_t> order(all_ids.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return all_ids[a] < all_ids[b]; });
+  const auto take = [&](const std::vector<Real>& from, std::vector<Real>& to, std::size_t per) {
+    if (from.empty()) return;
+    to.resize(order.size() * per);
+    for (std::size_t i = 0; i < order.size(); ++i)
+      for (std::size_t c = 0; c < per; ++c) to[i * per + c] = from[order[i] * per + c];
+  };
+  take(raw.x, out.x, D);
+  take(raw.weight, out.weight, 1);
+  take(raw.rho, out.rho, 1);
+  take(raw.p, out.p, 1);
+  take(raw.v, out.v, D);
+  if (raw.volume.size() == order.size()) take(raw.volume, out.volume, 1);
+  return out;
+}
+
+std::vector<Real> Simulation::gathered_state(std::size_t k) const {
+  const Communicator& comm = *ctx_.comm;
+  const Domain& d = *domains_[k].second;
+  const std::size_t blocks = d.state_blocks();
+  if (blocks == 0 || !d.checkpoint_extra().empty())
+    throw std::logic_error("a distributed checkpoint of a domain without a block layout of its state");
+  const auto ids = d.point_global_ids();
+  const auto u = const_cast<Domain&>(d).state();
+  std::vector<std::size_t> counts;
+  std::vector<std::uint64_t> all_ids;
+  comm.gather(std::span<const std::uint64_t>(ids), all_ids, counts);
+  std::vector<Real> all;
+  comm.gather(std::span<const Real>(u.data(), u.size()), all, counts);
+  if (comm.rank() != 0) return {};
+  // Rank r's state is blocks x its count, after the ranks before it.
+  const std::size_t total = all_ids.size();
+  std::vector<Real> out(blocks * total);
+  std::size_t id_at = 0, value_at = 0;
+  for (std::size_t r = 0; r < counts.size(); ++r) {
+    const std::size_t m = counts[r] / blocks;
+    for (std::size_t b = 0; b < blocks; ++b)
+      for (std::size_t i = 0; i < m; ++i) out[b * total + all_ids[id_at + i]] = all[value_at + b * m + i];
+    id_at += m;
+    value_at += counts[r];
+  }
+  return out;
+}
+
 void Simulation::for_each_sample_piece(const std::function<void(std::size_t, const Samples&)>& f) const {
+  if (ctx_.comm->size() > 1) {
+    // Every domain gathered before any piece is written, so that a writer stopped on rank 0
+    // (a stop's time budget, a full disk) leaves no rank waiting in a gather.
+    std::vector<Samples> all;
+    for (std::size_t k = 0; k < domains_.size(); ++k) all.push_back(gathered_samples(k));
+    if (ctx_.comm->rank() != 0) return;
+    for (std::size_t k = 0; k < all.size(); ++k) {
+      const std::size_t n = all[k].size();
+      for (std::size_t b = 0; b < n; b += kSamplePiece) f(k, slice(all[k], b, std::min(n, b + kSamplePiece)));
+    }
+    return;
+  }
   for (std::size_t k = 0; k < domains_.size(); ++k) {
     const std::size_t n = domains_[k].second->points();
     for (std::size_t b = 0; b < n; b += kSamplePiece) f(k, sample_range(k, b, std::min(n, b + kSamplePiece)));
@@ -342,6 +427,10 @@ void Simulation::for_each_sample_piece(const std::function<void(std::size_t, con
 
 void Simulation::write_samples_csv(const std::filesystem::path& file, const std::function<bool()>& stop,
                                    ErrorNormSums* norms, Real t) const {
+  if (ctx_.comm->rank() != 0) {  // a distributed run: rank 0 writes, the others send
+    for_each_sample_piece([](std::size_t, const Samples&) {});
+    return;
+  }
   SamplesCsvWriter csv(file, stop);
   // Piece by piece, in point order: the same bytes and the same norm sums (added in the
   // same order) as the whole domain at once, in the memory of a piece.
@@ -354,13 +443,31 @@ void Simulation::write_samples_csv(const std::filesystem::path& file, const std:
 
 Totals Simulation::totals() const {
   if (coupling_) return coupling_->totals();  // reduced over ranks there
-  Totals t;
+  // Exact sums of the domains' exact sums, over ranks: the same bits for any rank count
+  // (one domain on one rank: its totals() unchanged).
+  std::array<ExactSum, 4> acc;
   for (const auto& [n, d] : domains_) {
-    const Totals x = d->totals();
-    t.mass += x.mass;
-    for (int k = 0; k < 3; ++k) t.momentum[static_cast<std::size_t>(k)] += x.momentum[static_cast<std::size_t>(k)];
+    const auto x = d->exact_totals();
+    for (std::size_t k = 0; k < 4; ++k) acc[k] += x[k];
   }
-  return sum_over_ranks(*ctx_.comm, t);
+  ctx_.comm->sum(std::span<ExactSum>(acc));
+  return {acc[0].value(), {acc[1].value(), acc[2].value(), acc[3].value()}};
+}
+
+void Simulation::check_distributed() const {
+  const int ranks = ctx_.comm->size();
+  if (ranks <= 1) return;
+  const std::string why = fmt::format("a distributed run ({} ranks) does not do this yet "
+                                      "(docs/adr/0012-distributed-runs.md); run the scene on one rank", ranks);
+  for (const auto& [n, d] : domains_)
+    if (d->method() != "fv")
+      scene_.domain(n).fail("type", fmt::format("{}: SPH-ALE particles on several ranks: {}", scene_.domain(n).path(), why));
+  if (domains_.size() > 1)
+    scene_.domain(domains_[1].first).fail("type", fmt::format("{}: a second domain (coupled or not): {}",
+                                                              scene_.domain(domains_[1].first).path(), why));
+  const Params out = scene_.output();
+  if (out.boolean("vtk")) out.fail("vtk", fmt::format("output.vtk = true (parallel VTK pieces): {}", why));
+  if (out.has("probes") && !out.tables("probes").empty()) out.fail("probes", fmt::format("output.probes: {}", why));
 }
 
 Checkpoint Simulation::checkpoint(const CheckpointClock& clock) const {
@@ -383,7 +490,11 @@ void Simulation::checkpoint_into(Checkpoint& c, const CheckpointClock& clock) co
     auto& cd = c.domains[k];
     cd.name = n;
     cd.method = d->method();
-    assign_parallel(cd.state, d->state());  // into the memory it already has
+    if (ctx_.comm->size() > 1) {
+      cd.state = gathered_state(k);  // the one-rank layout, on rank 0
+    } else {
+      assign_parallel(cd.state, d->state());  // into the memory it already has
+    }
     cd.extra = d->checkpoint_extra();
   }
   if (coupling_) c.coupling = coupling_->checkpoint();
@@ -397,6 +508,19 @@ void Simulation::restore(const Checkpoint& c) {
     const auto& [n, d] = domains_[k];
     const auto& cd = c.domains[k];
     auto u = d->state();
+    if (ctx_.comm->size() > 1 && cd.name == n && cd.method == d->method()) {
+      // A distributed run takes its piece of the one-rank layout (any rank count wrote it).
+      const std::size_t blocks = d->state_blocks();
+      const auto ids = d->point_global_ids();
+      const auto total = static_cast<std::size_t>(ctx_.comm->sum(static_cast<Real>(ids.size())));
+      if (blocks == 0 || cd.state.size() != blocks * total)
+        throw bad(fmt::format("domain '{}' holds {} values in the checkpoint, the scene's {} points x {} need {}", n,
+                              cd.state.size(), total, blocks, blocks * total));
+      for (std::size_t b = 0; b < blocks; ++b)
+        for (std::size_t i = 0; i < ids.size(); ++i) u[b * ids.size() + i] = cd.state[b * total + ids[i]];
+      d->restore(c.clock.t, cd.extra);
+      continue;
+    }
     // A domain whose point count changed during the run (open boundaries) takes the
     // checkpoint's count first.
     if (cd.name == n && cd.method == d->method() && cd.state.size() != u.size()) {
@@ -441,7 +565,11 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
   const std::string stop_writes = run.has("stop_writes") ? run.string("stop_writes") : "all";
   // Wall time per step above which the start of each step is kept as a whole checkpoint in
   // memory, so that a stop may abandon the step in progress (docs/checkpoints.md).
-  const double abandon_after = run.has("abandon_after") ? run.real("abandon_after") : 0.25;
+  // A distributed run never abandons a step: the ranks would see the stop at different
+  // stages (a stop ends it at the next step boundary, which all ranks agree on).
+  const double abandon_after = ctx_.comm->size() > 1 ? std::numeric_limits<double>::infinity()
+                               : run.has("abandon_after")  ? run.real("abandon_after")
+                                                           : 0.25;
   Integrator integrator(*time_scheme_from_string(run.string("integrator")));
   if (coupling_) coupling_->limit_fv_steps(max_steps);
 
@@ -456,7 +584,11 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
     if (auto e = restart_end_time_problem(*ctl.restart, scene_))
       throw CheckpointError(fmt::format("{}: error: cannot restart from this checkpoint: {}", ctl.restart_file.string(), *e));
   }
-  if (opt.write_files) {
+  // A distributed run (docs/adr/0012): every rank takes part in every gather, rank 0 alone
+  // touches the output folder.
+  const bool distributed = ctx_.comm->size() > 1;
+  const bool root = ctx_.comm->rank() == 0;
+  if (opt.write_files && root) {
     std::filesystem::create_directories(opt.output_dir);
     // The folder holds this run's files only (a restart keeps what it continues from).
     const auto removed = remove_earlier_outputs(opt.output_dir, ctl.restart.get(), ctl.restart_file);
@@ -470,7 +602,13 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
   }
 
   RunResult r;
-  for (auto* d : ptrs) r.points += d->points();
+  // Points of each domain over all ranks (exact: counts are far below 2^53).
+  std::vector<std::size_t> domain_points;
+  for (auto* d : ptrs) {
+    const auto n = static_cast<std::size_t>(ctx_.comm->sum(static_cast<Real>(d->points())));
+    domain_points.push_back(n);
+    r.points += n;
+  }
   constexpr Real never = std::numeric_limits<Real>::infinity();
   CheckpointClock clock;
   clock.initial = totals();
@@ -510,6 +648,43 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
   const double wall_before = clock.wall_time_s;
   std::size_t last_checkpoint_step = std::numeric_limits<std::size_t>::max();
   auto interrupted = [&] { return ctl.interrupt && ctl.interrupt->load() != 0; };
+  // The signal of a stop, agreed by every rank at a step boundary (0: none).
+  auto agreed_signal = [&]() -> int {
+    const int s = ctl.interrupt ? ctl.interrupt->load() : 0;
+    return distributed ? static_cast<int>(ctx_.comm->max(static_cast<Real>(s))) : s;
+  };
+  // A failure on any rank, with the lowest failing rank's diagnostic, on every rank.
+  auto agree_failure = [&](std::optional<StepFailure>& f) {
+    if (!distributed) return;
+    const int size = ctx_.comm->size();
+    const int mine = f && !f->remote ? ctx_.comm->rank() : size;
+    const int who = static_cast<int>(ctx_.comm->min(static_cast<Real>(mine)));
+    if (who == size) {
+      f.reset();
+      return;
+    }
+    std::string text = who == ctx_.comm->rank() ? f->domain + '\n' + f->failure.what + '\n' + f->likely_cause : std::string();
+    std::vector<Real> nums;
+    if (who == ctx_.comm->rank()) {
+      const Failure& x = f->failure;
+      nums = {static_cast<Real>(x.index), x.x[0], x.x[1], x.x[2], x.rho, x.v[0], x.v[1], x.v[2],
+              f->has_point ? 1.0 : 0.0, f->has_state ? 1.0 : 0.0};
+    }
+    ctx_.comm->broadcast(text, who);
+    ctx_.comm->broadcast(nums, who);
+    StepFailure g;
+    const auto a = text.find('\n'), b = text.find('\n', a + 1);
+    g.domain = text.substr(0, a);
+    g.failure.what = text.substr(a + 1, b - a - 1);
+    g.likely_cause = text.substr(b + 1);
+    g.failure.index = static_cast<std::size_t>(nums[0]);
+    g.failure.x = {nums[1], nums[2], nums[3]};
+    g.failure.rho = nums[4];
+    g.failure.v = {nums[5], nums[6], nums[7]};
+    g.has_point = nums[8] != 0;
+    g.has_state = nums[9] != 0;
+    f = g;
+  };
   // [output] vtk: a VTK file per domain beside each profile and final.csv, and snapshots.pvd.
   std::optional<vtk::Series> vtk_series;
   if (opt.write_files && scene_.output().boolean("vtk")) {
@@ -541,9 +716,13 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
         stop_writes == "all"         ? fmt::format("a checkpoint (~{}), final.csv (~{}) and summary.json", bytes_text(ck), bytes_text(csv))
         : stop_writes == "checkpoint" ? fmt::format("a checkpoint (~{}) and summary.json", bytes_text(ck))
                                       : std::string("summary.json only");
-    log().info("a stop by SIGINT/SIGTERM ends the current step (abandons it at its next stage if steps take over "
-               "{} s) and writes {} (run.stop_writes = \"{}\")", abandon_after, what,
-               stop_writes);
+    if (distributed)
+      log().info("a stop by SIGINT/SIGTERM ends the current step on every rank and writes {} (run.stop_writes = "
+                 "\"{}\")", what, stop_writes);
+    else
+      log().info("a stop by SIGINT/SIGTERM ends the current step (abandons it at its next stage if steps take over "
+                 "{} s) and writes {} (run.stop_writes = \"{}\")", abandon_after, what,
+                 stop_writes);
   }
 
   // Appends the probes' row at time t (the header first when the file is new).
@@ -568,15 +747,18 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
     k.steps = r.steps;
     k.wall_time_s = wall_before + seconds_since(start);
     const auto file = opt.output_dir / checkpoint_file_name(r.steps);
+    // A distributed run: every rank sends its state, rank 0 writes the one-rank layout.
+    const Checkpoint ck = checkpoint(k);
+    last_checkpoint_step = r.steps;
+    r.checkpoints.push_back(file);
+    if (!root) return;
     try {
-      write_checkpoint(file, checkpoint(k));
+      write_checkpoint(file, ck);
     } catch (const WriteInterrupted&) {
       throw;
     } catch (const std::runtime_error& e) {
       throw OutputError(fmt::format("{} (the checkpoint at t = {:.6g} s)", e.what(), t));  // disk full
     }
-    last_checkpoint_step = r.steps;
-    r.checkpoints.push_back(file);
     auto all = list_checkpoints(opt.output_dir);
     for (std::size_t i = 0; i + checkpoint_keep < all.size(); ++i) {
       std::error_code ec;
@@ -601,7 +783,7 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
       }
       if (vtk_series) vtk_series->commit();  // no stop between the profile and its VTK files
       try {
-        append_profile_index(opt.output_dir, snapshot, file, t, r.steps);
+        if (root) append_profile_index(opt.output_dir, snapshot, file, t, r.steps);
       } catch (const std::runtime_error& e) {
         throw OutputError(e.what());
       }
@@ -611,6 +793,7 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
   };
   for (const auto& [n, d] : domains_)
     if (auto f = d->check()) r.failure = StepFailure{n, *f};
+  agree_failure(r.failure);
 
   // Wall time of the longest step: a signal arriving during a step is seen only after it
   // (or after a stage of it, below), so the stop's budget is counted from that much
@@ -660,6 +843,7 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
   // integrator read it through Context::stop_requested.
   interrupt_ = ctl.interrupt;
   integrator.set_stop(ctx_.stop_requested);
+  if (distributed) integrator.set_communicator(ctx_.comm);
   save_good();
 
   if (t >= next_probe - t_tol) write_probes();  // t = 0 (a restart wrote its time's row before)
@@ -671,7 +855,12 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
   Real dt_max = 0, dt_last = 0;  // stable steps of this segment, for the failure diagnostic
   while (!r.failure && !r.signal && t < end_time - t_tol) {
     const auto step_began = Clock::now();
-    if (interrupted()) {
+    if (distributed) {
+      if (const int sig = agreed_signal()) {
+        r.signal = sig;
+        break;
+      }
+    } else if (interrupted()) {
       r.signal = ctl.interrupt->load();
       break;
     }
@@ -697,6 +886,7 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
     std::optional<StepFailure> f =
         coupling_ ? coupling_->advance(integrator, t, dt, cfl) : integrator.step(ptrs, names, t, dt);
     abandonable_ = false;
+    agree_failure(f);
     if (f && f->abandoned) {
       // A stop during a long step: back to its start, which the stop then writes.
       roll_back();
@@ -714,6 +904,7 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
       ptrs[k]->end_step(t);
       if (auto bad = ptrs[k]->check()) r.failure = StepFailure{names[k], *bad};
     }
+    agree_failure(r.failure);
     if (r.failure) break;
     longest_step_s = std::max(longest_step_s, seconds_since(step_began));
     save_good();
@@ -730,7 +921,9 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
       }
       next_output = next_scheduled_time(next_output, output_every, t + t_tol);
     }
-    if (checkpoint_due || (checkpoint_wall > 0 && seconds_since(last_checkpoint_wall) >= checkpoint_wall)) {
+    bool wall_due = checkpoint_wall > 0 && seconds_since(last_checkpoint_wall) >= checkpoint_wall;
+    if (distributed && checkpoint_wall > 0) wall_due = ctx_.comm->any(wall_due);  // clocks differ between ranks
+    if (checkpoint_due || wall_due) {
       write_checkpoint_now();
       last_checkpoint_wall = Clock::now();
     }
@@ -760,7 +953,8 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
       log().error("could not write the checkpoint of the interrupted run: {}", e.what());
     }
     if (r.abandoned_step) log().info("the step in progress was abandoned: the run ends at its start");
-    log().warn("interrupted by {} at t = {:.6g} s, step {}{}", signal_name(r.signal), t, r.steps,
+    if (root)
+      log().warn("interrupted by {} at t = {:.6g} s, step {}{}", signal_name(r.signal), t, r.steps,
                r.checkpoints.empty() ? "" : "; continue with --restart " + r.checkpoints.back().string());
   }
   r.wall_time_s = seconds_since(start);
@@ -790,7 +984,7 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
                                    dt_max, dt_last, dt_max / dt_last));
     for (const auto& c : causes) f.likely_cause += (f.likely_cause.empty() ? "" : "; ") + c;
   }
-  if (r.failure) log().error("numerical failure: {}", describe_failure(*r.failure, r.steps, t));
+  if (r.failure && root) log().error("numerical failure: {}", describe_failure(*r.failure, r.steps, t));
 
   bool rolled_back = false;
   if (r.failure) {
@@ -849,6 +1043,8 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
       final_csv_error = fmt::format("{}: {}", (opt.output_dir / "final.csv").string(), e.what());
     }
   }
+  // Every rank goes on as rank 0's writing went (the norms below gather again if it failed).
+  if (distributed && write_final) r.final_csv_written = !ctx_.comm->any(!r.final_csv_written);
   // The final state's VTK files, beside final.csv and within the same stop budget.
   std::optional<std::string> vtk_error;
   if (vtk_series && write_final && (r.final_csv_written || !stopping)) {
@@ -882,7 +1078,7 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
   }
   if (coupling_) r.coupling = coupling_->stats();
 
-  if (opt.write_files) {
+  if (opt.write_files && root) {
     // A write that fails (disk full) does not stop the next one, and the error names the
     // file: final.csv lost still leaves summary.json, and what was written before stays.
     std::vector<std::string> write_errors;
@@ -921,6 +1117,7 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
     j["end_time"] = t;
     j["requested_end_time"] = end_time;
     j["points"] = r.points;
+    j["ranks"] = ctx_.comm->size();
     j["integrator"] = run.string("integrator");
     j["cfl"] = cfl;
     j["plugins_loaded"] = registry_.loaded_plugins();
@@ -928,8 +1125,10 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
     for (const auto& l : registry_.loaded_libraries()) libs.push_back(l.string());
     j["libraries_loaded"] = libs;
     nlohmann::json doms = nlohmann::json::array();
-    for (const auto& [n, d] : domains_)
-      doms.push_back({{"name", n}, {"solver", scene_.domain(n).type()}, {"method", d->method()}, {"points", d->points()}});
+    for (std::size_t k = 0; k < domains_.size(); ++k) {
+      const auto& [n, d] = domains_[k];
+      doms.push_back({{"name", n}, {"solver", scene_.domain(n).type()}, {"method", d->method()}, {"points", domain_points[k]}});
+    }
     j["domains"] = doms;
     j["reference"] = scene_.reference_name();
     j["errors"] = nlohmann::json::object();

@@ -54,6 +54,12 @@ class ExactSum {
   [[nodiscard]] bool nan() const { return nan_; }
   [[nodiscard]] int infinities() const { return (pos_inf_ ? 1 : 0) | (neg_inf_ ? 2 : 0); }
 
+  /// The accumulator as wire_size 64-bit integers (the limbs, the count, the flags), for a
+  /// reduction over ranks; from_wire() gives it back exactly.
+  static constexpr std::size_t wire_size = 68 + 2;
+  void to_wire(std::int64_t* out) const;
+  [[nodiscard]] static ExactSum from_wire(const std::int64_t* in);
+
  private:
   static constexpr std::size_t kLimbs = 68;  // 68 * 32 = 2176 bits >= 1074 + 1024 + 64
   void normalise();
@@ -80,6 +86,17 @@ struct HaloLink {
 struct HaloPlan {
   std::vector<HaloLink> links;
   [[nodiscard]] bool empty() const { return links.empty(); }
+
+  /// What Communicator::prepare() derives from the links of every rank: per other rank
+  /// (ascending), the local points this rank sends it and the halo points its values go
+  /// to, both in link order. Empty for a serial run.
+  struct Peer {
+    int rank = 0;
+    std::vector<std::uint32_t> send;  ///< owned points whose values that rank's links ask for
+    std::vector<std::uint32_t> recv;  ///< halo points of this rank that take that rank's values
+  };
+  std::vector<Peer> peers;
+  bool prepared = false;
 };
 
 class Communicator {
@@ -113,7 +130,20 @@ class Communicator {
     return partial;
   }
 
+  // --- collective data movement (root: rank 0) ------------------------------------------------
+  /// Rank 0 receives every rank's values in rank order (`all`, with `counts` per rank);
+  /// the others pass theirs and get nothing. Collective.
+  virtual void gather(std::span<const Real> local, std::vector<Real>& all, std::vector<std::size_t>& counts) const = 0;
+  virtual void gather(std::span<const std::uint64_t> local, std::vector<std::uint64_t>& all,
+                      std::vector<std::size_t>& counts) const = 0;
+  /// Every rank gets `root`'s text / values (sizes included). Collective.
+  virtual void broadcast(std::string& text, int root) const = 0;
+  virtual void broadcast(std::vector<Real>& values, int root) const = 0;
+
   // --- halo exchange ------------------------------------------------------------------------
+  /// Collective, once per plan before its first exchange (and again after its links
+  /// change): every rank learns which of its points the others' links ask for.
+  virtual void prepare(HaloPlan& plan) const = 0;
   /// For every link of `plan`, field[halo] = (rank's) field[source], `components` Reals per
   /// point (positions: dim; a scalar: 1). The serial communicator copies links whose rank
   /// is its own and refuses others.
@@ -141,12 +171,29 @@ class SerialCommunicator final : public Communicator {
   void max(std::span<Real>) const override {}
   void sum(std::span<ExactSum>) const override {}
   [[nodiscard]] bool any(bool value) const override { return value; }
+  void gather(std::span<const Real> local, std::vector<Real>& all, std::vector<std::size_t>& counts) const override {
+    all.assign(local.begin(), local.end());
+    counts.assign(1, local.size());
+  }
+  void gather(std::span<const std::uint64_t> local, std::vector<std::uint64_t>& all,
+              std::vector<std::size_t>& counts) const override {
+    all.assign(local.begin(), local.end());
+    counts.assign(1, local.size());
+  }
+  void broadcast(std::string&, int) const override {}
+  void broadcast(std::vector<Real>&, int) const override {}
+  void prepare(HaloPlan& plan) const override { plan.prepared = true; }
   void exchange(const HaloPlan& plan, std::span<Real> field, std::size_t components) const override;
   [[nodiscard]] int owner(const Real*, int) const override { return 0; }
   [[nodiscard]] std::uint64_t first_global_id(std::uint64_t) const override { return 0; }
 };
 
-/// The process-wide serial communicator (the default of Context::comm).
+/// The process-wide serial communicator.
 [[nodiscard]] std::shared_ptr<Communicator> serial_communicator();
+
+/// The communicator of the whole run (the default of Context::comm): the serial one,
+/// unless the driver started MPI (pelton/mpi.hpp) and installed its communicator.
+[[nodiscard]] std::shared_ptr<Communicator> world_communicator();
+void set_world_communicator(std::shared_ptr<Communicator> comm);
 
 }  // namespace pelton

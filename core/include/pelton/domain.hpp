@@ -36,7 +36,7 @@ struct Context {
   std::string domain_name;                 ///< for solvers: the scene's domain name
   /// The ranks this run is spread over: reductions, halo exchange, ownership
   /// (docs/adr/0008-core-point-and-mesh-layer.md). Serial unless a driver sets another.
-  std::shared_ptr<Communicator> comm = serial_communicator();
+  std::shared_ptr<Communicator> comm = world_communicator();
   /// True once the run wants the step in progress abandoned (a stop during a long step,
   /// docs/checkpoints.md): long loops over points (the layer's ordered pair loops) ask it
   /// now and then and may return early, leaving their results unfinished; rhs() then
@@ -78,6 +78,9 @@ struct Samples {
   /// A Cartesian block: the cell faces along each axis (faces[d].size() = cells along d + 1),
   /// the points being its cells with x fastest. All empty for a point set (particles).
   std::array<std::vector<Real>, 3> faces;
+  /// Global ids of the points, where they are not their indices: a piece of a distributed
+  /// block (the output orders the gathered pieces by them). Empty: the index.
+  std::vector<std::uint64_t> id;
   [[nodiscard]] std::size_t size() const { return rho.size(); }
   [[nodiscard]] bool is_block() const { return !faces[0].empty(); }
 };
@@ -99,6 +102,7 @@ struct Samples {
   o.p = cut(s.p, begin, end);
   o.v = cut(s.v, begin * d, end * d);
   o.volume = cut(s.volume, begin, end);
+  if (!s.id.empty()) o.id.assign(s.id.begin() + static_cast<std::ptrdiff_t>(begin), s.id.begin() + static_cast<std::ptrdiff_t>(end));
   return o;
 }
 
@@ -211,6 +215,13 @@ class Domain {
   /// return true, or return false (the default) if the domain cannot hold it. Called by
   /// the restore before state() is overwritten, only when the sizes differ.
   virtual bool resize_for_restore(std::size_t /*values*/, std::span<const Real> /*extra*/) { return false; }
+  /// A domain spread over ranks (docs/adr/0012-distributed-runs.md): its state() is
+  /// state_blocks() blocks of points() values, one value per point in each, and its points
+  /// have the global ids point_global_ids(). A distributed checkpoint holds each block in
+  /// global-id order (the one-rank layout), so that it restarts on any rank count. 0 (the
+  /// default): the state has another layout, and the domain does not run distributed.
+  [[nodiscard]] virtual std::size_t state_blocks() const { return 0; }
+  [[nodiscard]] virtual std::vector<std::uint64_t> point_global_ids() const { return {}; }
   /// Called at a step boundary after state() was overwritten with a checkpoint's values:
   /// rebuild everything derived exactly as it was when checkpoint_extra() was taken.
   virtual void restore(Real t, std::span<const Real> extra) {
@@ -220,6 +231,13 @@ class Domain {
 
   // --- diagnostics -----------------------------------------------------------------------
   [[nodiscard]] virtual Totals totals() const = 0;
+  /// The totals as exact sums of the points' contributions (mass, momentum 0..2), for a
+  /// domain spread over ranks: the sum over ranks is then the same for any rank count
+  /// (docs/adr/0012-distributed-runs.md). The default holds totals(), rounded.
+  [[nodiscard]] virtual std::array<ExactSum, 4> exact_totals() const {
+    const Totals t = totals();
+    return {ExactSum(t.mass), ExactSum(t.momentum[0]), ExactSum(t.momentum[1]), ExactSum(t.momentum[2])};
+  }
   [[nodiscard]] virtual Samples samples() const = 0;
   /// Points [begin, end) of samples() (begin <= end <= points()), without `faces`: the
   /// output streams a domain in pieces of this (final.csv, profiles, error norms), so that

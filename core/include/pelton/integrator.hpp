@@ -31,6 +31,8 @@ struct StepFailure {
   /// Not a failure of the state: the step was abandoned at a stop request
   /// (Integrator::set_stop()); the states are partly advanced, for the caller to roll back.
   bool abandoned = false;
+  /// A distributed run: another rank failed (its diagnostic is shared by the run loop).
+  bool remote = false;
 };
 
 class Integrator {
@@ -50,9 +52,15 @@ class Integrator {
   /// the step (a StepFailure with `abandoned`), so that a stop waits for one stage, not a
   /// whole step. Empty (the default): steps are never abandoned.
   void set_stop(std::function<bool()> stop) { stop_ = std::move(stop); }
+  /// A distributed run (docs/adr/0012-distributed-runs.md): after each stage the ranks
+  /// agree whether any of them failed, so that all leave the step together (a rank that
+  /// left alone would leave the others waiting at its next halo exchange). A rank whose
+  /// own domains did not fail returns a failure with `remote` set.
+  void set_communicator(std::shared_ptr<const Communicator> comm) { comm_ = std::move(comm); }
 
  private:
   std::function<bool()> stop_;
+  std::shared_ptr<const Communicator> comm_;
   TimeScheme scheme_;
   std::vector<std::vector<Real>> u0_, k_;
 };

@@ -99,13 +99,16 @@ class Simulation {
   /// 0.6 MB of samples, a constant that stays small against the run even at 1e5 points.
   static constexpr std::size_t kSamplePiece = std::size_t{1} << 13;
   /// Calls f(domain index, piece) for every domain's samples in pieces of kSamplePiece
-  /// points, in order: one piece in memory at a time.
+  /// points, in order: one piece in memory at a time. A distributed run (several ranks):
+  /// collective; rank 0 gathers every domain whole, ordered by global id, and is the only
+  /// one f is called on (docs/adr/0012-distributed-runs.md).
   void for_each_sample_piece(const std::function<void(std::size_t, const Samples&)>& f) const;
   /// Streams the samples CSV of every domain to `file` (atomically), one piece of a domain's
   /// samples in memory at a time; adds them to `norms` (against the reference at t) when given.
   /// Throws WriteInterrupted when `stop` returns true while writing (no file is left).
   void write_samples_csv(const std::filesystem::path& file, const std::function<bool()>& stop = {},
                          ErrorNormSums* norms = nullptr, Real t = 0) const;
+  /// Summed over ranks (collective in a distributed run).
   [[nodiscard]] Totals totals() const;
 
   /// Everything needed to continue from the current state (at a step boundary).
@@ -117,6 +120,13 @@ class Simulation {
   void restore(const Checkpoint& c);
 
  private:
+  /// Domain k's samples from every rank, on rank 0 in global-id order (collective).
+  [[nodiscard]] Samples gathered_samples(std::size_t k) const;
+  /// Domain k's state from every rank, on rank 0 in the one-rank layout (collective).
+  [[nodiscard]] std::vector<Real> gathered_state(std::size_t k) const;
+  /// Refuses (SceneError, positioned) what a distributed run does not do yet.
+  void check_distributed() const;
+
   const Scene& scene_;
   Registry& registry_;
   Context ctx_;

@@ -58,65 +58,75 @@ std::vector<Real> graded_faces(std::size_t cells, Real lower, Real upper, Real s
 
 CartesianBlock::CartesianBlock(const BlockSpec& spec) : dim_(spec.dim), region_(spec.region) {
   if (dim_ < 1 || dim_ > 3) throw std::invalid_argument("cartesian block: dimension must be 1, 2 or 3");
-  n_ = 1;
   for (int d = 0; d < dim_; ++d) {
     const std::size_t a = ax(d);
     if (spec.cells[a] == 0) throw std::invalid_argument("cartesian block: every axis needs at least one cell");
-    cells_[a] = spec.cells[a];
+    global_cells_[a] = spec.cells[a];
     periodic_[a] = spec.periodic[a];
+    first_[a] = spec.count[a] == 0 ? 0 : spec.first[a];
+    cells_[a] = spec.count[a] == 0 ? spec.cells[a] : spec.count[a];
+    if (first_[a] > global_cells_[a] || cells_[a] > global_cells_[a] - first_[a])
+      throw std::invalid_argument("cartesian block: a piece reaches beyond the block's cells");
+    if (cells_[a] != global_cells_[a]) piece_ = true;
+  }
+  n_ = 1;
+  for (int d = 0; d < dim_; ++d) {
+    const std::size_t a = ax(d);
     stride_[a] = n_;
     if (n_ > std::numeric_limits<std::size_t>::max() / cells_[a])
       throw std::invalid_argument("cartesian block: too many cells");
     n_ *= cells_[a];
   }
   for (int d = dim_; d < 3; ++d) {
-    cells_[ax(d)] = 1;
+    cells_[ax(d)] = global_cells_[ax(d)] = 1;
     stride_[ax(d)] = n_;
     region_.lower[ax(d)] = region_.upper[ax(d)] = 0;
   }
 
   for (int d = 0; d < dim_; ++d) {
-    Axis& a = axis_[ax(d)];
-    const std::size_t n = cells_[ax(d)];
+    // The whole axis first (faces, centres, widths, ghost images at its ends), then the
+    // piece's window of it: at a cut its extended arrays hold the neighbouring cells.
+    Axis g;
+    const std::size_t n = global_cells_[ax(d)];
     const Real lower = region_.lower[ax(d)], upper = region_.upper[ax(d)];
-    a.faces = graded_faces(n, lower, upper, spec.stretching[ax(d)]);
-    a.centres.resize(n);
-    a.widths.resize(n);
-    a.inverse_widths.resize(n);
-    a.min_width = std::numeric_limits<Real>::max();
+    g.faces = graded_faces(n, lower, upper, spec.stretching[ax(d)]);
+    g.centres.resize(n);
+    g.widths.resize(n);
+    g.inverse_widths.resize(n);
+    g.min_width = std::numeric_limits<Real>::max();
     for (std::size_t l = 0; l < n; ++l) {
-      a.centres[l] = 0.5 * (a.faces[l] + a.faces[l + 1]);
-      a.widths[l] = a.faces[l + 1] - a.faces[l];
-      if (!(a.widths[l] > 0)) throw std::invalid_argument("cartesian block: the stretching gives a cell of zero size");
-      a.inverse_widths[l] = 1.0 / a.widths[l];
-      a.min_width = std::min(a.min_width, a.widths[l]);
+      g.centres[l] = 0.5 * (g.faces[l] + g.faces[l + 1]);
+      g.widths[l] = g.faces[l + 1] - g.faces[l];
+      if (!(g.widths[l] > 0)) throw std::invalid_argument("cartesian block: the stretching gives a cell of zero size");
+      g.inverse_widths[l] = 1.0 / g.widths[l];
+      g.min_width = std::min(g.min_width, g.widths[l]);
     }
 
     // Ghost geometry: periodic images, or mirror images across the face.
-    a.ext_centres.assign(n + 4, 0.0);
-    a.ext_widths.assign(n + 4, 0.0);
+    g.ext_centres.assign(n + 4, 0.0);
+    g.ext_widths.assign(n + 4, 0.0);
     for (std::size_t l = 0; l < n; ++l) {
-      a.ext_centres[l + 2] = a.centres[l];
-      a.ext_widths[l + 2] = a.widths[l];
+      g.ext_centres[l + 2] = g.centres[l];
+      g.ext_widths[l + 2] = g.widths[l];
     }
     const Real length = upper - lower;
     // Distance from the near face to the centre of interior cell i counted from that face
     // (i = 0 adjacent), and its width; a virtual copy of the far cell when n = 1.
     auto from_lower = [&](std::size_t i, Real& dist, Real& width) {
       if (i < n) {
-        dist = a.centres[i] - lower;
-        width = a.widths[i];
+        dist = g.centres[i] - lower;
+        width = g.widths[i];
       } else {
-        width = a.widths[n - 1];
+        width = g.widths[n - 1];
         dist = length + 0.5 * width;
       }
     };
     auto from_upper = [&](std::size_t i, Real& dist, Real& width) {
       if (i < n) {
-        dist = upper - a.centres[n - 1 - i];
-        width = a.widths[n - 1 - i];
+        dist = upper - g.centres[n - 1 - i];
+        width = g.widths[n - 1 - i];
       } else {
-        width = a.widths[0];
+        width = g.widths[0];
         dist = length + 0.5 * width;
       }
     };
@@ -127,23 +137,44 @@ CartesianBlock::CartesianBlock(const BlockSpec& spec) : dim_(spec.dim), region_(
         const auto c = -static_cast<std::ptrdiff_t>(k) - 1;
         const std::size_t m = wrap(c, n);
         const Real shift = std::floor(static_cast<Real>(c) / static_cast<Real>(n)) * length;
-        a.ext_centres[jl] = a.centres[m] + shift;
-        a.ext_widths[jl] = a.widths[m];
+        g.ext_centres[jl] = g.centres[m] + shift;
+        g.ext_widths[jl] = g.widths[m];
         const auto cu = static_cast<std::ptrdiff_t>(n + k);
         const std::size_t mu = wrap(cu, n);
         const Real shift_u = std::floor(static_cast<Real>(cu) / static_cast<Real>(n)) * length;
-        a.ext_centres[ju] = a.centres[mu] + shift_u;
-        a.ext_widths[ju] = a.widths[mu];
+        g.ext_centres[ju] = g.centres[mu] + shift_u;
+        g.ext_widths[ju] = g.widths[mu];
       } else {
         Real dist = 0, width = 0;
         from_lower(k, dist, width);
-        a.ext_centres[jl] = lower - dist;
-        a.ext_widths[jl] = width;
+        g.ext_centres[jl] = lower - dist;
+        g.ext_widths[jl] = width;
         from_upper(k, dist, width);
-        a.ext_centres[ju] = upper + dist;
-        a.ext_widths[ju] = width;
+        g.ext_centres[ju] = upper + dist;
+        g.ext_widths[ju] = width;
       }
     }
+
+    Axis& a = axis_[ax(d)];
+    const std::size_t f0 = first_[ax(d)], m = cells_[ax(d)];
+    if (m == n) {
+      a = std::move(g);
+      a.global_min_width = a.min_width;
+      continue;
+    }
+    const auto window = [](const std::vector<Real>& v, std::size_t b, std::size_t len) {
+      return std::vector<Real>(v.begin() + static_cast<std::ptrdiff_t>(b), v.begin() + static_cast<std::ptrdiff_t>(b + len));
+    };
+    a.faces = window(g.faces, f0, m + 1);
+    a.centres = window(g.centres, f0, m);
+    a.widths = window(g.widths, f0, m);
+    a.inverse_widths = window(g.inverse_widths, f0, m);
+    a.ext_centres = window(g.ext_centres, f0, m + 4);
+    a.ext_widths = window(g.ext_widths, f0, m + 4);
+    a.min_width = *std::min_element(a.widths.begin(), a.widths.end());
+    a.global_min_width = g.min_width;
+    region_.lower[ax(d)] = a.faces.front();
+    region_.upper[ax(d)] = a.faces.back();
   }
 
   // Volumes: products of the widths, x fastest.
@@ -157,6 +188,39 @@ CartesianBlock::CartesianBlock(const BlockSpec& spec) : dim_(spec.dim), region_(
         if (dim_ > 2) v *= axis_[2].widths[k];
         volumes_[index(i, j, k)] = v;
       }
+}
+
+std::vector<BlockPiece> bisect_cells(const std::array<std::size_t, 3>& cells, int dim, int parts) {
+  if (parts < 1) throw std::invalid_argument("bisect_cells: at least one part");
+  std::vector<BlockPiece> out;
+  BlockPiece whole;
+  for (int d = 0; d < 3; ++d) whole.count[static_cast<std::size_t>(d)] = d < dim ? cells[static_cast<std::size_t>(d)] : 1;
+  // Depth first, the lower part before the upper one: part r is rank r.
+  const auto split = [&](auto&& self, const BlockPiece& b, int p) -> void {
+    if (p == 1) {
+      out.push_back(b);
+      return;
+    }
+    const int p1 = (p + 1) / 2, p2 = p - p1;
+    int axis = -1;
+    for (int d = 0; d < dim; ++d) {
+      const std::size_t n = b.count[static_cast<std::size_t>(d)];
+      if (n >= 4 && (axis < 0 || n > b.count[static_cast<std::size_t>(axis)])) axis = d;
+    }
+    if (axis < 0) throw std::invalid_argument("too few cells for " + std::to_string(parts) + " pieces");
+    const auto a = static_cast<std::size_t>(axis);
+    const std::size_t n = b.count[a];
+    const auto c1 = std::clamp<std::size_t>(
+        static_cast<std::size_t>(std::llround(static_cast<double>(n) * p1 / static_cast<double>(p))), 2, n - 2);
+    BlockPiece lo = b, hi = b;
+    lo.count[a] = c1;
+    hi.first[a] = b.first[a] + c1;
+    hi.count[a] = n - c1;
+    self(self, lo, p1);
+    self(self, hi, p2);
+  };
+  split(split, whole, parts);
+  return out;
 }
 
 Real CartesianBlock::min_width() const {

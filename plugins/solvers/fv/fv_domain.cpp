@@ -80,7 +80,8 @@ inline Real flux_difference(Real f_lower, Real f_upper, Real inv_width) { return
 
 /// The block of the domain: the region (default the global domain) with faces within the
 /// tolerance snapped onto the global boundary, and which faces lie on it.
-layer::BlockSpec block_spec(const FvConfig& cfg, const Context& ctx, std::array<bool, 6>& on_boundary) {
+layer::BlockSpec block_spec(const FvConfig& cfg, const Context& ctx, std::array<bool, 6>& on_boundary,
+                            std::vector<layer::BlockPiece>& pieces) {
   if (ctx.dim < 1 || ctx.dim > 3) throw std::invalid_argument("fv supports dimensions 1, 2 and 3");
   layer::BlockSpec spec;
   spec.dim = ctx.dim;
@@ -109,6 +110,22 @@ layer::BlockSpec block_spec(const FvConfig& cfg, const Context& ctx, std::array<
     spec.cells[a] = cfg.cells[a];
     spec.stretching[a] = cfg.stretching[a];
   }
+  // A distributed run (docs/adr/0012): this rank holds one piece of the block.
+  pieces.clear();
+  const int ranks = ctx.comm ? ctx.comm->size() : 1;
+  if (ranks > 1) {
+    try {
+      pieces = layer::bisect_cells(spec.cells, ctx.dim, ranks);
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(std::string("fv: ") + e.what() + " of the block (" + std::to_string(spec.cells[0]) +
+                                  (ctx.dim > 1 ? " x " + std::to_string(spec.cells[1]) : std::string()) +
+                                  (ctx.dim > 2 ? " x " + std::to_string(spec.cells[2]) : std::string()) +
+                                  " cells): every piece of a cut axis needs at least 2 cells; use fewer ranks");
+    }
+    const auto& mine = pieces[static_cast<std::size_t>(ctx.comm->rank())];
+    spec.first = mine.first;
+    spec.count = mine.count;
+  }
   return spec;
 }
 
@@ -133,14 +150,21 @@ FvDomain::FvDomain(const FvConfig& cfg, const Context& ctx, std::shared_ptr<cons
       riemann_(std::move(riemann)),
       block_([&] {
         std::array<bool, 6> on_boundary{};
-        const auto spec = block_spec(cfg, ctx, on_boundary);
-        // Faces: boundary condition, periodic wrap, or coupling.
+        const auto spec = block_spec(cfg, ctx, on_boundary, pieces_);
+        // Faces: boundary condition, periodic wrap, coupling, or (a piece of a distributed
+        // block) another rank's cells.
         for (int f = 0; f < 2 * ctx.dim; ++f) {
+          const auto a = static_cast<std::size_t>(f / 2);
+          const bool lower = f % 2 == 0;
+          const bool cut = spec.count[a] != 0 && spec.count[a] != spec.cells[a];
+          const bool at_end = lower ? spec.first[a] == 0 : spec.first[a] + spec.count[a] == spec.cells[a];
           Face& face = faces_[static_cast<std::size_t>(f)];
           face.spec = ctx.boundaries[static_cast<std::size_t>(f)];
-          if (!on_boundary[static_cast<std::size_t>(f)])
+          if (cut && (!at_end || spec.periodic[a]))
+            face.kind = FaceKind::remote;
+          else if (!on_boundary[static_cast<std::size_t>(f)])
             face.kind = FaceKind::coupled;
-          else if (spec.periodic[static_cast<std::size_t>(f / 2)])
+          else if (spec.periodic[a])
             face.kind = FaceKind::periodic;
           else
             face.kind = FaceKind::boundary;
@@ -203,7 +227,65 @@ FvDomain::FvDomain(const FvConfig& cfg, const Context& ctx, std::shared_ptr<cons
     case 2: init_state<2>(ctx); break;
     default: init_state<3>(ctx); break;
   }
+  if (!pieces_.empty()) build_halo(ctx, pieces_);
   state_changed(0.0);
+}
+
+void FvDomain::build_halo(const Context& ctx, const std::vector<layer::BlockPiece>& pieces) {
+  comm_ = ctx.comm;
+  const auto D = static_cast<std::size_t>(dim_);
+  std::array<std::size_t, 3> gcells{1, 1, 1}, first{0, 0, 0};
+  for (int d = 0; d < dim_; ++d) {
+    gcells[static_cast<std::size_t>(d)] = block_.global_cells(d);
+    first[static_cast<std::size_t>(d)] = block_.first(d);
+  }
+  const auto local_index = [&](const layer::BlockPiece& p, const std::array<std::size_t, 3>& g) {
+    return static_cast<std::uint32_t>((g[0] - p.first[0]) + p.count[0] * ((g[1] - p.first[1]) + p.count[1] * (g[2] - p.first[2])));
+  };
+  std::size_t slot = n_;
+  halo_.links.clear();
+  for (int f = 0; f < 2 * dim_; ++f) {
+    Face& face = faces_[static_cast<std::size_t>(f)];
+    if (face.kind != FaceKind::remote) continue;
+    remote_ = true;
+    const int d = f / 2, side = f % 2;
+    const auto a = static_cast<std::size_t>(d);
+    const std::size_t m = block_.face_cells(d);
+    face.halo_at = slot;
+    for (std::size_t k = 0; k < 2; ++k)
+      for (std::size_t t = 0; t < m; ++t) {
+        // The global cell ghost layer k of this face stands for (the periodic image's cell
+        // on a periodic axis).
+        const auto i = block_.multi_index(block_.transverse_base(d, t));
+        std::array<std::size_t, 3> g{i[0] + first[0], i[1] + first[1], i[2] + first[2]};
+        const auto n = static_cast<std::ptrdiff_t>(gcells[a]);
+        std::ptrdiff_t c = side == 0 ? static_cast<std::ptrdiff_t>(first[a]) - 1 - static_cast<std::ptrdiff_t>(k)
+                                     : static_cast<std::ptrdiff_t>(first[a] + block_.cells(d) + k);
+        c = ((c % n) + n) % n;
+        g[a] = static_cast<std::size_t>(c);
+        int owner = -1;
+        for (std::size_t r = 0; r < pieces.size() && owner < 0; ++r)
+          if (pieces[r].contains(g)) owner = static_cast<int>(r);
+        if (owner < 0) throw std::logic_error("fv: a ghost cell that no rank holds");
+        halo_.links.push_back({static_cast<std::uint32_t>(slot), owner, local_index(pieces[static_cast<std::size_t>(owner)], g)});
+        ++slot;
+      }
+  }
+  comm_->prepare(halo_);  // collective: every rank of the block calls it
+  halo_field_.assign(slot * (D + 1), 0.0);
+  halo_sent_.clear();
+  for (const auto& p : halo_.peers) halo_sent_.insert(halo_sent_.end(), p.send.begin(), p.send.end());
+  for (const HaloLink& l : halo_.links)
+    if (l.rank == comm_->rank()) halo_sent_.push_back(l.source);
+  std::sort(halo_sent_.begin(), halo_sent_.end());
+  halo_sent_.erase(std::unique(halo_sent_.begin(), halo_sent_.end()), halo_sent_.end());
+}
+
+void FvDomain::exchange_halo() {
+  const std::size_t C = static_cast<std::size_t>(dim_) + 1;
+  for (std::uint32_t l : halo_sent_)
+    for (std::size_t v = 0; v < C; ++v) halo_field_[std::size_t{l} * C + v] = rec(static_cast<int>(v))[l];
+  comm_->exchange(halo_, halo_field_, C);
 }
 
 void FvDomain::build_sweep(int d) {
@@ -372,11 +454,21 @@ void FvDomain::update_q() {
 // docs/theory.md §3.3.
 void FvDomain::fill_ghosts(Real t) {
   const auto D = static_cast<std::size_t>(dim_);
+  if (remote_) exchange_halo();
   for (int f = 0; f < 2 * dim_; ++f) {
     const int d = f / 2, side = f % 2;
     const Face& face = faces_[static_cast<std::size_t>(f)];
     const std::size_t m = block_.face_cells(d), inner = block_.stride(d);
     const std::size_t normal = static_cast<std::size_t>(d) + 1;
+    if (face.kind == FaceKind::remote) {
+      // Another rank's cells, as they are there (docs/adr/0012).
+      for (std::size_t k = 0; k < 2; ++k)
+        for (std::size_t v = 0; v <= D; ++v) {
+          Real* g = ghost(f, static_cast<int>(v), k);
+          for (std::size_t i = 0; i < m; ++i) g[i] = halo_field_[(face.halo_at + k * m + i) * (D + 1) + v];
+        }
+      continue;
+    }
     for (std::size_t k = 0; k < 2; ++k) {
       // Ghost layer k of this face (0 adjacent) and the interior cells it takes values from.
       const std::size_t offset = block_.ghost_source(d, side, k) * inner;
@@ -810,7 +902,9 @@ Real FvDomain::stable_dt_d(Real cfl) const {
     } else {
       for (std::size_t l = 0; l < n; ++l) smax = std::max(smax, std::abs(ue[l]) + sound_speed(re[l]));
     }
-    return cfl * block_.min_width(0) / smax;
+    // The whole block's smallest cell (a piece's own would make the step depend on the
+    // partition): min over ranks of cfl dx_min / smax_r is then cfl dx_min / max smax_r.
+    return cfl * block_.global_min_width(0) / smax;
   } else {
     // cfl / max over cells of sum_d (|v_d| + c) / dx_d.
     const std::size_t nx = block_.cells(0), rows = n / nx;
@@ -862,19 +956,28 @@ Real FvDomain::stable_dt(Real cfl) const {
   }
 }
 
-Totals FvDomain::totals() const {
-  Totals t;
+std::array<ExactSum, 4> FvDomain::exact_totals() const {
+  // Exact sums of the cells' V rho and V rho v: the same bits for any cut of the block
+  // over ranks (docs/adr/0012).
+  std::array<ExactSum, 4> t;
   const auto vol = block_.volumes();
-  Real mass = 0;
-  for (std::size_t l = 0; l < n_; ++l) mass += vol[l] * state_[l];
-  t.mass = mass;
+  for (std::size_t l = 0; l < n_; ++l) t[0] += vol[l] * state_[l];
   for (int d = 0; d < dim_; ++d) {
     const Real* mom = state_.data() + static_cast<std::size_t>(d + 1) * n_;
-    Real p = 0;
-    for (std::size_t l = 0; l < n_; ++l) p += vol[l] * mom[l];
-    t.momentum[static_cast<std::size_t>(d)] = p;
+    for (std::size_t l = 0; l < n_; ++l) t[static_cast<std::size_t>(d) + 1] += vol[l] * mom[l];
   }
   return t;
+}
+
+std::vector<std::uint64_t> FvDomain::point_global_ids() const {
+  std::vector<std::uint64_t> ids(n_);
+  for (std::size_t l = 0; l < n_; ++l) ids[l] = block_.global_id(l);
+  return ids;
+}
+
+Totals FvDomain::totals() const {
+  const auto e = exact_totals();
+  return {e[0].value(), {e[1].value(), e[2].value(), e[3].value()}};
 }
 
 Samples FvDomain::samples() const {
@@ -911,6 +1014,10 @@ Samples FvDomain::sample_range(std::size_t begin, std::size_t end) const {
   else s.v.assign(vint_.begin() + static_cast<std::ptrdiff_t>(begin * D), vint_.begin() + static_cast<std::ptrdiff_t>(end * D));
   s.p.resize(m);
   for (std::size_t k = 0; k < m; ++k) s.p[k] = eos_.pressure(s.rho[k]);
+  if (block_.is_piece()) {
+    s.id.resize(m);
+    for (std::size_t k = 0; k < m; ++k) s.id[k] = block_.global_id(begin + k);
+  }
   return s;
 }
 
@@ -959,7 +1066,7 @@ std::optional<Failure> FvDomain::check() const {
     if (what) {
       Failure f;
       f.what = what;
-      f.index = l;
+      f.index = block_.global_id(l);
       const auto idx = block_.multi_index(l);
       for (std::size_t d = 0; d < D; ++d) {
         f.x[d] = block_.centres(static_cast<int>(d))[idx[d]];
@@ -1033,6 +1140,8 @@ std::vector<MemoryUse> FvDomain::memory() const {
                                   : "faces of the region inside the global domain"},
       {"interleaved cell geometry for the coupling", capacity_bytes(centres_i_, lower_i_, upper_i_),
        dim_ == 1 ? "not needed in 1D" : "built when the coupling asks for it"},
+      {"halo of a distributed block (field, plan)", capacity_bytes(halo_field_, halo_sent_, halo_.links),
+       remote_ ? "the block is cut over ranks" : "not allocated: one rank holds the whole block"},
   };
 }
 

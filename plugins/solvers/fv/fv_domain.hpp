@@ -82,6 +82,9 @@ class FvDomain final : public Domain, public MeshCoupling {
   [[nodiscard]] std::optional<Failure> rhs(Real t, std::span<Real> dudt) override;
   [[nodiscard]] Real stable_dt(Real cfl) const override;
   [[nodiscard]] Totals totals() const override;
+  [[nodiscard]] std::array<ExactSum, 4> exact_totals() const override;
+  [[nodiscard]] std::size_t state_blocks() const override { return static_cast<std::size_t>(dim_) + 1; }
+  [[nodiscard]] std::vector<std::uint64_t> point_global_ids() const override;
   [[nodiscard]] Samples samples() const override;
   [[nodiscard]] Samples sample_range(std::size_t begin, std::size_t end) const override;
   [[nodiscard]] std::array<std::vector<Real>, 3> block_faces() const override;
@@ -107,11 +110,14 @@ class FvDomain final : public Domain, public MeshCoupling {
   [[nodiscard]] const RiemannSolver& riemann() const { return *riemann_; }
 
  private:
-  enum class FaceKind { boundary, periodic, coupled };
+  /// remote: a face of this rank's piece of a distributed block (a cut, or the end of a
+  /// periodic axis the block is cut along); its ghosts are the cells of other ranks.
+  enum class FaceKind { boundary, periodic, coupled, remote };
   struct Face {
     FaceKind kind = FaceKind::boundary;
     BoundarySpec spec;           ///< for FaceKind::boundary
     std::size_t coupled_at = 0;  ///< first index into the coupled ghost arrays
+    std::size_t halo_at = 0;     ///< FaceKind::remote: first halo slot (layer 0, then layer 1)
   };
   /// A piece of an axis sweep: `width` neighbouring lines along the axis (1 along x, where a
   /// line is contiguous; up to 128 side by side along y and z, where the lines are), faces
@@ -166,6 +172,10 @@ class FvDomain final : public Domain, public MeshCoupling {
   template <int D>
   [[nodiscard]] bool state_ok() const;
   void build_sweep(int axis);
+  /// The halo plan of the remote faces (a distributed block, docs/adr/0012): slot n + s of
+  /// halo_field_ takes the reconstructed variables of another rank's cell.
+  void build_halo(const Context& ctx, const std::vector<layer::BlockPiece>& pieces);
+  void exchange_halo();
   void build_interleaved() const;
   [[nodiscard]] Real* ghost(int face, int var, std::size_t layer) {
     return ghosts_[static_cast<std::size_t>(face)].data() + (static_cast<std::size_t>(var) * 2 + layer) * ghost_m(face);
@@ -201,6 +211,7 @@ class FvDomain final : public Domain, public MeshCoupling {
   bool gravity_ = false;
   Real inv_gm1_ = 1.0;
   std::vector<Real> q_;
+  std::vector<layer::BlockPiece> pieces_;  ///< every rank's piece (empty: one rank); before block_, which sets it
   layer::CartesianBlock block_;
 
   // Per axis, over the extended index (2 ghosts, the cells, 2 ghosts).
@@ -214,6 +225,15 @@ class FvDomain final : public Domain, public MeshCoupling {
   std::vector<Real> vint_;   ///< n * D interleaved velocities (D > 1; in 1D the v_0 block)
   /// Per face 2d + side: (1 + D) variables x 2 layers x face_cells(d), variable-major.
   std::array<std::vector<Real>, 6> ghosts_;
+
+  // Distributed block (docs/adr/0012): the communicator, the halo plan of the remote faces,
+  // the field it moves ((n + slots) x (1 + D) values, interleaved per cell) and the cells
+  // other ranks ask for (packed before each exchange).
+  std::shared_ptr<Communicator> comm_;
+  HaloPlan halo_;
+  std::vector<Real> halo_field_;
+  std::vector<std::uint32_t> halo_sent_;
+  bool remote_ = false;
 
   std::vector<Real> coupled_positions_;  ///< m * D
   std::vector<Real> coupled_rho_;        ///< m

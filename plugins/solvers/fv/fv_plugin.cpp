@@ -227,6 +227,20 @@ std::optional<Layout> read_layout(const pelton::Params& p, const pelton::Context
       ok = false;
     }
   }
+  // A distributed run (docs/adr/0012-distributed-runs.md) cuts the block into one piece
+  // per rank, at least 2 cells thick along each cut axis.
+  if (ok && ctx.comm && ctx.comm->size() > 1) {
+    try {
+      (void)pelton::layer::bisect_cells(l.cells, dim, ctx.comm->size());
+    } catch (const std::invalid_argument&) {
+      std::string cells = std::to_string(l.cells[0]);
+      for (int d = 1; d < dim; ++d) cells += " x " + std::to_string(l.cells[static_cast<std::size_t>(d)]);
+      out.push_back(p.diag("cells", fmt::format("{}.cells: {} cells cannot be cut into {} pieces (one per rank) of at "
+                                                "least 2 cells along each cut axis; use fewer ranks or more cells",
+                                                p.path(), cells, ctx.comm->size())));
+      ok = false;
+    }
+  }
   if (!ok) return std::nullopt;
   return l;
 }

@@ -51,7 +51,31 @@ struct BlockSpec {
   std::array<std::size_t, 3> cells{1, 1, 1};  ///< at least 1 per axis
   std::array<Real, 3> stretching{1, 1, 1};    ///< graded_faces() per axis
   std::array<bool, 3> periodic{false, false, false};  ///< ghost images periodic instead of mirrored
+  /// The piece of that block this one holds (a distributed run, docs/adr/0012): cells
+  /// [first[d], first[d] + count[d]) along axis d; count 0 = the whole axis. The piece
+  /// has the block's faces, and its ghost layers at a cut are the neighbouring cells.
+  std::array<std::size_t, 3> first{0, 0, 0};
+  std::array<std::size_t, 3> count{0, 0, 0};
 };
+
+/// One rank's piece of a block's cells: [first[d], first[d] + count[d]) per axis.
+struct BlockPiece {
+  std::array<std::size_t, 3> first{0, 0, 0};
+  std::array<std::size_t, 3> count{1, 1, 1};
+  [[nodiscard]] bool contains(const std::array<std::size_t, 3>& i) const {
+    for (std::size_t d = 0; d < 3; ++d)
+      if (i[d] < first[d] || i[d] >= first[d] + count[d]) return false;
+    return true;
+  }
+};
+
+/// The cells of a block (cells[d] along each axis d < dim) cut into `parts` boxes by
+/// recursive bisection: the part count is halved (the larger half first), the axis with
+/// the most cells is cut in proportion, and so on. Deterministic, the same on every rank.
+/// A cut leaves at least 2 cells on each side (a ghost layer's second cell must be on the
+/// same rank as its first: boundary images mirror two cells). Throws
+/// std::invalid_argument when the block has too few cells for `parts` pieces.
+[[nodiscard]] std::vector<BlockPiece> bisect_cells(const std::array<std::size_t, 3>& cells, int dim, int parts);
 
 class CartesianBlock {
  public:
@@ -70,10 +94,22 @@ class CartesianBlock {
   /// Cells of a face normal to axis d (n / cells(d)).
   [[nodiscard]] std::size_t face_cells(int d) const { return n_ / cells_[ax(d)]; }
 
-  // Ownership and global numbering (serial: one block, every cell owned).
+  // Ownership and global numbering: every cell of the block (or piece) is owned; a cell's
+  // global id is its linear index in the whole block (the piece's: its own index).
   [[nodiscard]] std::size_t owned_begin() const { return 0; }
   [[nodiscard]] std::size_t owned_end() const { return n_; }
-  [[nodiscard]] std::size_t global_id(std::size_t l) const { return l; }
+  [[nodiscard]] std::size_t global_id(std::size_t l) const {
+    if (!piece_) return l;
+    const auto i = multi_index(l);
+    return (i[0] + first_[0]) + global_cells_[0] * ((i[1] + first_[1]) + global_cells_[1] * (i[2] + first_[2]));
+  }
+  /// A piece of a larger block (BlockSpec::count): the whole block's cells along d, and the
+  /// first of them this piece holds.
+  [[nodiscard]] bool is_piece() const { return piece_; }
+  [[nodiscard]] std::size_t global_cells(int d) const { return global_cells_[ax(d)]; }
+  [[nodiscard]] std::size_t first(int d) const { return first_[ax(d)]; }
+  /// Smallest cell width along d of the whole block (a piece's own: min_width(d)).
+  [[nodiscard]] Real global_min_width(int d) const { return axis_[ax(d)].global_min_width; }
 
   // Per axis.
   [[nodiscard]] std::span<const Real> faces(int d) const { return axis_[ax(d)].faces; }
@@ -121,6 +157,7 @@ class CartesianBlock {
   struct Axis {
     std::vector<Real> faces, centres, widths, inverse_widths, ext_centres, ext_widths;
     Real min_width = 0;
+    Real global_min_width = 0;
   };
   static std::size_t ax(int d) { return static_cast<std::size_t>(d); }
 
@@ -130,6 +167,9 @@ class CartesianBlock {
   std::array<std::size_t, 3> cells_{1, 1, 1};
   std::array<std::size_t, 3> stride_{1, 1, 1};
   std::array<bool, 3> periodic_{false, false, false};
+  bool piece_ = false;
+  std::array<std::size_t, 3> global_cells_{1, 1, 1};
+  std::array<std::size_t, 3> first_{0, 0, 0};
   std::array<Axis, 3> axis_;
   std::vector<Real> volumes_;
 };
