@@ -50,9 +50,11 @@ def main():
     for k in ranks:
         variants.append((f"2D strong, {k} rank(s)", mpi + ["-np", str(k), a.pelton], tg, strong))
     for k in ranks:
-        # Weak: n x n cells per rank (the box grows along x: a k n x n block, square cells).
-        weak = [f"domains.fv.cells=[{k * n},{n}]", f"geometry.upper=[{float(k)},1.0]", "run.end_time=0.004"]
-        variants.append((f"2D weak, {k} rank(s), {n}x{n} cells each", mpi + ["-np", str(k), a.pelton], tg, weak))
+        # Weak: about n^2 cells per rank (sqrt(k) n cells per axis of the unit square), over
+        # about the same number of steps (end time / sqrt(k)).
+        m = round(n * k ** 0.5)
+        weak = [f"domains.fv.cells={m}", f"run.end_time={0.004 / k ** 0.5}"]
+        variants.append((f"2D weak, {k} rank(s), {m}x{m} cells", mpi + ["-np", str(k), a.pelton], tg, weak))
     cube = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "tests", "mpi", "scenes", "fv_3d_graded.toml")
     m = a.cells_3d
     three = [f"domains.fv.cells=[{m},{m},{m}]", "geometry.upper=[1.0,1.0,1.0]", "run.end_time=2e-5"]

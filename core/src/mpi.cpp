@@ -1,6 +1,6 @@
 // The MPI communicator (pelton/mpi.hpp, docs/adr/0012-distributed-runs.md). Every
 // reduction gives the same bits on every rank and for any rank count: min and max are
-// taken over the gathered values in rank order, sums add exact accumulators (ExactSum).
+// exact in any order, sums add exact accumulators (ExactSum).
 #include "pelton/mpi.hpp"
 
 #include <algorithm>
@@ -56,25 +56,21 @@ class MpiCommunicator final : public Communicator {
   [[nodiscard]] int rank() const override { return rank_; }
   [[nodiscard]] int size() const override { return size_; }
 
-  // Gathered, then combined in rank order with std::min/std::max semantics that let a NaN
-  // through (MPI_MIN on doubles leaves NaN to the implementation).
-  void min(std::span<Real> values) const override { combine(values, true); }
-  void max(std::span<Real> values) const override { combine(values, false); }
+  // One MPI_Allreduce with Pelton's own operations: min/max that let a NaN through
+  // (MPI_MIN on doubles leaves NaN to the implementation), and exact sums of ExactSum
+  // accumulators (integer limbs: associative and commutative, so any reduction tree gives
+  // the same bits). O(log ranks) per call.
+  void min(std::span<Real> values) const override { allreduce(values, min_op()); }
+  void max(std::span<Real> values) const override { allreduce(values, max_op()); }
 
   void sum(std::span<ExactSum> partials) const override {
     if (partials.empty()) return;
     const std::size_t w = ExactSum::wire_size;
-    std::vector<std::int64_t> mine(partials.size() * w), all(mine.size() * static_cast<std::size_t>(size_));
+    std::vector<std::int64_t> mine(partials.size() * w), all(mine.size());
     for (std::size_t k = 0; k < partials.size(); ++k) partials[k].to_wire(mine.data() + k * w);
-    check(MPI_Allgather(mine.data(), as_int(mine.size()), MPI_INT64_T, all.data(), as_int(mine.size()), MPI_INT64_T,
-                        MPI_COMM_WORLD),
-          "MPI_Allgather");
-    for (std::size_t k = 0; k < partials.size(); ++k) {
-      ExactSum s;
-      for (int r = 0; r < size_; ++r)
-        s += ExactSum::from_wire(all.data() + (static_cast<std::size_t>(r) * partials.size() + k) * w);
-      partials[k] = s;
-    }
+    check(MPI_Allreduce(mine.data(), all.data(), as_int(partials.size()), exact_sum_type(), exact_sum_op(), MPI_COMM_WORLD),
+          "MPI_Allreduce");
+    for (std::size_t k = 0; k < partials.size(); ++k) partials[k] = ExactSum::from_wire(all.data() + k * w);
   }
 
   [[nodiscard]] bool any(bool value) const override {
@@ -202,21 +198,60 @@ class MpiCommunicator final : public Communicator {
   }
 
  private:
-  void combine(std::span<Real> values, bool minimum) const {
+  void allreduce(std::span<Real> values, MPI_Op op) const {
     if (values.empty()) return;
-    std::vector<Real> all(values.size() * static_cast<std::size_t>(size_));
-    check(MPI_Allgather(values.data(), as_int(values.size()), MPI_DOUBLE, all.data(), as_int(values.size()), MPI_DOUBLE,
-                        MPI_COMM_WORLD),
-          "MPI_Allgather");
-    for (std::size_t k = 0; k < values.size(); ++k) {
-      Real v = all[k];
-      for (int r = 1; r < size_; ++r) {
-        const Real x = all[static_cast<std::size_t>(r) * values.size() + k];
-        if (std::isnan(v) || std::isnan(x)) v = std::numeric_limits<Real>::quiet_NaN();
-        else v = minimum ? std::min(v, x) : std::max(v, x);
-      }
-      values[k] = v;
+    std::vector<Real> out(values.size());
+    check(MPI_Allreduce(values.data(), out.data(), as_int(values.size()), MPI_DOUBLE, op, MPI_COMM_WORLD),
+          "MPI_Allreduce");
+    std::copy(out.begin(), out.end(), values.begin());
+  }
+
+  template <bool Minimum>
+  static void min_max(void* in, void* inout, int* len, MPI_Datatype*) {
+    const auto* a = static_cast<const double*>(in);
+    auto* b = static_cast<double*>(inout);
+    for (int i = 0; i < *len; ++i) {
+      if (std::isnan(a[i]) || std::isnan(b[i])) b[i] = std::numeric_limits<double>::quiet_NaN();
+      else b[i] = Minimum ? std::min(a[i], b[i]) : std::max(a[i], b[i]);
     }
+  }
+  static void exact_add(void* in, void* inout, int* len, MPI_Datatype*) {
+    const std::size_t w = ExactSum::wire_size;
+    const auto* a = static_cast<const std::int64_t*>(in);
+    auto* b = static_cast<std::int64_t*>(inout);
+    for (int i = 0; i < *len; ++i) {
+      ExactSum s = ExactSum::from_wire(b + static_cast<std::size_t>(i) * w);
+      s += ExactSum::from_wire(a + static_cast<std::size_t>(i) * w);
+      s.to_wire(b + static_cast<std::size_t>(i) * w);
+    }
+  }
+  // Created once, after MPI_Init (the communicator is made by the Session), freed by
+  // MPI_Finalize.
+  static MPI_Op make_op(MPI_User_function* f) {
+    MPI_Op op{};
+    check(MPI_Op_create(f, 1, &op), "MPI_Op_create");
+    return op;
+  }
+  static MPI_Op min_op() {
+    static const MPI_Op op = make_op(&min_max<true>);
+    return op;
+  }
+  static MPI_Op max_op() {
+    static const MPI_Op op = make_op(&min_max<false>);
+    return op;
+  }
+  static MPI_Op exact_sum_op() {
+    static const MPI_Op op = make_op(&exact_add);
+    return op;
+  }
+  static MPI_Datatype exact_sum_type() {
+    static const MPI_Datatype type = [] {
+      MPI_Datatype t{};
+      check(MPI_Type_contiguous(static_cast<int>(ExactSum::wire_size), MPI_INT64_T, &t), "MPI_Type_contiguous");
+      check(MPI_Type_commit(&t), "MPI_Type_commit");
+      return t;
+    }();
+    return type;
   }
 
   template <class T>

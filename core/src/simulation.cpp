@@ -648,11 +648,6 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
   const double wall_before = clock.wall_time_s;
   std::size_t last_checkpoint_step = std::numeric_limits<std::size_t>::max();
   auto interrupted = [&] { return ctl.interrupt && ctl.interrupt->load() != 0; };
-  // The signal of a stop, agreed by every rank at a step boundary (0: none).
-  auto agreed_signal = [&]() -> int {
-    const int s = ctl.interrupt ? ctl.interrupt->load() : 0;
-    return distributed ? static_cast<int>(ctx_.comm->max(static_cast<Real>(s))) : s;
-  };
   // A failure on any rank, with the lowest failing rank's diagnostic, on every rank.
   auto agree_failure = [&](std::optional<StepFailure>& f) {
     if (!distributed) return;
@@ -855,8 +850,16 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
   Real dt_max = 0, dt_last = 0;  // stable steps of this segment, for the failure diagnostic
   while (!r.failure && !r.signal && t < end_time - t_tol) {
     const auto step_began = Clock::now();
+    Real dt = std::numeric_limits<Real>::infinity();
     if (distributed) {
-      if (const int sig = agreed_signal()) {
+      // One reduction for the step and the stop: the smallest stable step and the largest
+      // signal number (as its negative) of every rank.
+      for (auto* d : ptrs) dt = std::min(dt, d->stable_dt(cfl));
+      const int mine = ctl.interrupt ? ctl.interrupt->load() : 0;
+      std::array<Real, 2> v{dt, -static_cast<Real>(mine)};
+      ctx_.comm->min(std::span<Real>(v));
+      dt = v[0];
+      if (const int sig = static_cast<int>(-v[1])) {
         r.signal = sig;
         break;
       }
@@ -868,8 +871,9 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
       r.failure = run_failure(fmt::format("run.max_steps = {} reached before end_time", max_steps));
       break;
     }
-    Real dt = std::numeric_limits<Real>::infinity();
-    if (coupling_) {
+    if (distributed) {
+      // reduced above
+    } else if (coupling_) {
       dt = coupling_->stable_dt(cfl);  // reduced over ranks there
     } else {
       for (auto* d : ptrs) dt = std::min(dt, d->stable_dt(cfl));
@@ -886,7 +890,9 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
     std::optional<StepFailure> f =
         coupling_ ? coupling_->advance(integrator, t, dt, cfl) : integrator.step(ptrs, names, t, dt);
     abandonable_ = false;
-    agree_failure(f);
+    // The integrator's ranks agreed after every stage whether one failed: either every rank
+    // has a failure (its own or `remote`) or none has, so only a failed step is reduced.
+    if (f) agree_failure(f);
     if (f && f->abandoned) {
       // A stop during a long step: back to its start, which the stop then writes.
       roll_back();

@@ -8,8 +8,9 @@ find_package(Python3 REQUIRED COMPONENTS Interpreter)
 set(pelton_mpiexec "${MPIEXEC_EXECUTABLE}")
 set(pelton_mpiexec_flags "--allow-run-as-root --oversubscribe")
 # OpenMPI in containers: no cross-memory attach (ptrace is often forbidden); OpenMPI's own
-# allocations are not ours to leak-check under AddressSanitizer.
-set(pelton_mpi_env "PELTON_PLUGIN_PATH=" "OMPI_MCA_btl_vader_single_copy_mechanism=none"
+# allocations are not ours to leak-check under AddressSanitizer; ranks yield when idle, as
+# more ranks than cores need.
+set(pelton_mpi_env "PELTON_PLUGIN_PATH=" "OMPI_MCA_btl_vader_single_copy_mechanism=none" "OMPI_MCA_mpi_yield_when_idle=1"
                    "ASAN_OPTIONS=detect_leaks=0" "OMP_NUM_THREADS=1")
 
 add_executable(communicator_mpi_test communicator_mpi_test.cpp)
@@ -18,7 +19,8 @@ pelton_target_warnings(communicator_mpi_test)
 foreach(np 1 2 3 4)
   add_test(NAME mpi.communicator.np${np}
            COMMAND ${pelton_mpiexec} --allow-run-as-root --oversubscribe -np ${np} $<TARGET_FILE:communicator_mpi_test>)
-  set_tests_properties(mpi.communicator.np${np} PROPERTIES LABELS mpi ENVIRONMENT "${pelton_mpi_env}" TIMEOUT 120)
+  set_tests_properties(mpi.communicator.np${np} PROPERTIES LABELS mpi ENVIRONMENT "${pelton_mpi_env}" TIMEOUT 120
+                       RUN_SERIAL TRUE)
 endforeach()
 
 set(driver "${CMAKE_CURRENT_SOURCE_DIR}/rank_independence.py")
@@ -26,7 +28,9 @@ function(pelton_mpi_test name)
   add_test(NAME mpi.${name}
            COMMAND ${Python3_EXECUTABLE} ${driver} --pelton $<TARGET_FILE:pelton> --mpiexec ${pelton_mpiexec}
                    --mpiexec-flags ${pelton_mpiexec_flags} ${ARGN})
-  set_tests_properties(mpi.${name} PROPERTIES LABELS mpi ENVIRONMENT "${pelton_mpi_env}" TIMEOUT 600)
+  # Alone: ranks beyond the cores wait for each other at every collective, and with other
+  # tests beside them each wait is a scheduler time slice.
+  set_tests_properties(mpi.${name} PROPERTIES LABELS mpi ENVIRONMENT "${pelton_mpi_env}" TIMEOUT 600 RUN_SERIAL TRUE)
 endfunction()
 
 set(scenes "${PROJECT_SOURCE_DIR}/share/scenes")
@@ -52,7 +56,7 @@ pelton_mpi_test(checkpoint_on_4_ranks_restarts_on_1_2_3_bit_for_bit --scene ${sc
                 --checkpoint-every 0.1 --ranks 4,2,3)
 # A stop (SIGTERM to mpirun) ends every rank at one step boundary with a checkpoint.
 pelton_mpi_test(sigterm_stops_every_rank_with_a_checkpoint_that_restarts_anywhere
-                --scene ${scenes}/taylor_green_2d_fv.toml --set run.end_time=12.0 --stop-after 1.5 --ranks 3,2)
+                --scene ${scenes}/taylor_green_2d_fv.toml --set run.end_time=5.0 --stop-after 1.0 --ranks 3,2)
 pelton_mpi_test(vtk_output_is_refused_with_a_reason --scene ${scenes}/shock_tube_fv.toml
                 --set output.vtk=true --ranks 2 --expect-exit 2 --expect-text "output.vtk")
 # A one-rank checkpoint (the same layout) restarts on 3 ranks.

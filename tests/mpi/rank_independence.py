@@ -141,7 +141,7 @@ def restarts(a, mpi, sets, ranks, tmp, ref_csv):
     if not ckpts:
         print("FAIL: no checkpoint written")
         return 1
-    for k in [1] + ranks:
+    for k in dict.fromkeys([1] + ranks):
         folder = os.path.join(tmp, f"restart{k}")
         os.makedirs(folder)
         ck = os.path.join(folder, os.path.basename(ckpts[0]))
