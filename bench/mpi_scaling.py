@@ -57,7 +57,11 @@ def main():
         variants.append((f"2D weak, {k} rank(s), {m}x{m} cells", mpi + ["-np", str(k), a.pelton], tg, weak))
     cube = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "tests", "mpi", "scenes", "fv_3d_graded.toml")
     m = a.cells_3d
-    three = [f"domains.fv.cells=[{m},{m},{m}]", "geometry.upper=[1.0,1.0,1.0]", "run.end_time=2e-5"]
+    # The linearized solver and SSP-RK2 (the defaults): a cost per face that does not depend
+    # on the state, so that the pieces' loads are equal (the exact solver iterates more in
+    # the shock's half).
+    three = [f"domains.fv.cells=[{m},{m},{m}]", "geometry.upper=[1.0,1.0,1.0]", "run.end_time=2e-5",
+             "domains.fv.riemann={type=\"linearized\"}", "run.integrator=\"ssp-rk2\""]
     variants.append(("3D strong, serial build path (no mpirun)", [a.pelton], cube, three))
     for k in ranks:
         variants.append((f"3D strong, {k} rank(s)", mpi + ["-np", str(k), a.pelton], cube, three))

@@ -144,27 +144,28 @@ class MpiCommunicator final : public Communicator {
       return std::out_of_range("MPI communicator: halo point " + std::to_string(i) + " outside a field of " +
                                std::to_string(points) + " points");
     };
-    // Sends packed first (sources are owned points: no link changes them), then receives.
-    std::vector<std::vector<Real>> out(plan.peers.size()), in(plan.peers.size());
+    // Receives posted, sends packed (sources are owned points: no link changes them) and
+    // posted, links to this rank copied, then the received values unpacked.
     std::vector<MPI_Request> req;
     req.reserve(2 * plan.peers.size());
     constexpr int kTag = 17;
-    for (std::size_t p = 0; p < plan.peers.size(); ++p) {
-      const auto& peer = plan.peers[p];
-      in[p].resize(peer.recv.size() * components);
-      if (!in[p].empty()) {
+    for (const auto& peer : plan.peers) {
+      auto& in = peer.recv_values;
+      in.resize(peer.recv.size() * components);
+      if (!in.empty()) {
         req.emplace_back();
-        check(MPI_Irecv(in[p].data(), as_int(in[p].size()), MPI_DOUBLE, peer.rank, kTag, MPI_COMM_WORLD, &req.back()),
+        check(MPI_Irecv(in.data(), as_int(in.size()), MPI_DOUBLE, peer.rank, kTag, MPI_COMM_WORLD, &req.back()),
               "MPI_Irecv");
       }
-      out[p].resize(peer.send.size() * components);
+      auto& out = peer.send_values;
+      out.resize(peer.send.size() * components);
       for (std::size_t i = 0; i < peer.send.size(); ++i) {
         if (peer.send[i] >= points) throw bad(peer.send[i]);
-        for (std::size_t c = 0; c < components; ++c) out[p][i * components + c] = field[peer.send[i] * components + c];
+        for (std::size_t c = 0; c < components; ++c) out[i * components + c] = field[peer.send[i] * components + c];
       }
-      if (!out[p].empty()) {
+      if (!out.empty()) {
         req.emplace_back();
-        check(MPI_Isend(out[p].data(), as_int(out[p].size()), MPI_DOUBLE, peer.rank, kTag, MPI_COMM_WORLD, &req.back()),
+        check(MPI_Isend(out.data(), as_int(out.size()), MPI_DOUBLE, peer.rank, kTag, MPI_COMM_WORLD, &req.back()),
               "MPI_Isend");
       }
     }
@@ -178,11 +179,12 @@ class MpiCommunicator final : public Communicator {
     }
     if (!req.empty())
       check(MPI_Waitall(as_int(req.size()), req.data(), MPI_STATUSES_IGNORE), "MPI_Waitall");
-    for (std::size_t p = 0; p < plan.peers.size(); ++p)
-      for (std::size_t i = 0; i < plan.peers[p].recv.size(); ++i) {
-        const std::uint32_t h = plan.peers[p].recv[i];
+    for (const auto& peer : plan.peers)
+      for (std::size_t i = 0; i < peer.recv.size(); ++i) {
+        const std::uint32_t h = peer.recv[i];
         if (h >= points) throw bad(h);
-        for (std::size_t c = 0; c < components; ++c) field[std::size_t{h} * components + c] = in[p][i * components + c];
+        for (std::size_t c = 0; c < components; ++c)
+          field[std::size_t{h} * components + c] = peer.recv_values[i * components + c];
       }
   }
 

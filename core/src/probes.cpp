@@ -162,7 +162,7 @@ std::vector<Real> evaluate_probes(const std::vector<ProbeSpec>& probes, const Co
   for (Domain* dom : domains) {
     if (MeshCoupling* m = dom->mesh_coupling()) {
       const auto lo = m->lower_faces(), hi = m->upper_faces(), rho = m->densities(), v = m->velocities();
-      const Box region = m->region();
+      const Box region = m->whole_region();
       for (std::size_t k = 0; k < probes.size(); ++k) {
         if (probes[k].kind != ProbeSpec::Kind::point || in_cell[k]) continue;
         for (std::size_t c = 0; c < m->count(); ++c) {

@@ -467,7 +467,6 @@ void Simulation::check_distributed() const {
                                                               scene_.domain(domains_[1].first).path(), why));
   const Params out = scene_.output();
   if (out.boolean("vtk")) out.fail("vtk", fmt::format("output.vtk = true (parallel VTK pieces): {}", why));
-  if (out.has("probes") && !out.tables("probes").empty()) out.fail("probes", fmt::format("output.probes: {}", why));
 }
 
 Checkpoint Simulation::checkpoint(const CheckpointClock& clock) const {
@@ -727,8 +726,23 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
     if (!opt.write_files) return;
     const auto file = opt.output_dir / probe_file_name;
     std::error_code ec;
-    std::string text = std::filesystem::exists(file, ec) ? std::string() : probe_header(probes);
-    text += probe_row(t, evaluate_probes(probes, ctx_, ptrs));
+    std::string text = root && !std::filesystem::exists(file, ec) ? probe_header(probes) : std::string();
+    std::vector<Real> values = evaluate_probes(probes, ctx_, ptrs);
+    if (distributed) {
+      // A point probe is in one rank's piece (NaN on the others): rank 0 takes, per probe,
+      // the first value in rank order that is one.
+      std::vector<Real> all;
+      std::vector<std::size_t> counts;
+      ctx_.comm->gather(std::span<const Real>(values), all, counts);
+      if (!root) return;
+      for (std::size_t k = 0; k < values.size(); ++k)
+        for (std::size_t q = 0; q < counts.size(); ++q)
+          if (!std::isnan(all[q * values.size() + k])) {
+            values[k] = all[q * values.size() + k];
+            break;
+          }
+    }
+    text += probe_row(t, values);
     try {
       append_to_file(file, text);
     } catch (const std::runtime_error& e) {

@@ -2,7 +2,7 @@
 """Distributed runs give the serial run's results bit for bit (docs/adr/0012-distributed-runs.md).
 
 Runs a scene with `pelton run` (one process, no MPI) and with `mpirun -np K pelton run` for
-each K given, and compares final.csv byte for byte and summary.json's steps, end time,
+each K given, and compares final.csv (and probes.csv, profiles) byte for byte and summary.json's steps, end time,
 conservation totals and error norms exactly; summary.json must say `ranks = K`.
 Exit 0 when every rank count matches, 1 with the first difference otherwise.
 
@@ -99,6 +99,13 @@ def main():
                 else:
                     print(f"FAIL: {k} ranks: final.csv has {len(b_lines)} lines, the serial one {len(a_lines)}")
                 return 1
+            # Probes and profiles, where the scene writes them: the same bytes too.
+            for name in sorted(os.listdir(serial)):
+                if name == "probes.csv" or name == "profiles.csv" or name.startswith("profile_"):
+                    with open(os.path.join(serial, name), "rb") as f1, open(os.path.join(out, name), "rb") as f2:
+                        if f1.read() != f2.read():
+                            print(f"FAIL: {k} ranks: {name} differs from the serial run's")
+                            return 1
             if facts != ref:
                 for key in ref:
                     if facts[key] != ref[key]:

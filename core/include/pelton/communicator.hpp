@@ -94,6 +94,8 @@ struct HaloPlan {
     int rank = 0;
     std::vector<std::uint32_t> send;  ///< owned points whose values that rank's links ask for
     std::vector<std::uint32_t> recv;  ///< halo points of this rank that take that rank's values
+    /// The messages' memory, kept between exchanges (an exchange allocates nothing).
+    mutable std::vector<Real> send_values, recv_values;
   };
   std::vector<Peer> peers;
   bool prepared = false;

@@ -169,6 +169,9 @@ class MeshCoupling {
  public:
   virtual ~MeshCoupling() = default;
   [[nodiscard]] virtual Box region() const = 0;
+  /// The whole block's region when this is a rank's piece of it (docs/adr/0012): a point
+  /// on the piece's upper face belongs to the next piece unless that face is the block's.
+  [[nodiscard]] virtual Box whole_region() const { return region(); }
   [[nodiscard]] virtual std::size_t count() const = 0;
   [[nodiscard]] virtual std::span<const Real> centres() const = 0;  ///< n * dim
   [[nodiscard]] virtual std::span<const Real> volumes() const = 0;

@@ -82,6 +82,7 @@ CartesianBlock::CartesianBlock(const BlockSpec& spec) : dim_(spec.dim), region_(
     stride_[ax(d)] = n_;
     region_.lower[ax(d)] = region_.upper[ax(d)] = 0;
   }
+  whole_region_ = region_;
 
   for (int d = 0; d < dim_; ++d) {
     // The whole axis first (faces, centres, widths, ghost images at its ends), then the

@@ -94,6 +94,7 @@ class FvDomain final : public Domain, public MeshCoupling {
 
   // MeshCoupling
   [[nodiscard]] Box region() const override { return block_.region(); }
+  [[nodiscard]] Box whole_region() const override { return block_.whole_region(); }
   [[nodiscard]] std::size_t count() const override { return n_; }
   [[nodiscard]] std::span<const Real> centres() const override;
   [[nodiscard]] std::span<const Real> volumes() const override { return block_.volumes(); }

@@ -88,6 +88,8 @@ class CartesianBlock {
   [[nodiscard]] int dim() const { return dim_; }
   [[nodiscard]] std::size_t size() const { return n_; }  ///< cells in the block
   [[nodiscard]] const Box& region() const { return region_; }
+  /// The whole block's region (a piece's region() is its own part of it).
+  [[nodiscard]] const Box& whole_region() const { return whole_region_; }
   [[nodiscard]] std::size_t cells(int d) const { return cells_[ax(d)]; }
   [[nodiscard]] std::size_t stride(int d) const { return stride_[ax(d)]; }
   [[nodiscard]] bool periodic(int d) const { return periodic_[ax(d)]; }
@@ -164,6 +166,7 @@ class CartesianBlock {
   int dim_ = 1;
   std::size_t n_ = 0;
   Box region_;
+  Box whole_region_;
   std::array<std::size_t, 3> cells_{1, 1, 1};
   std::array<std::size_t, 3> stride_{1, 1, 1};
   std::array<bool, 3> periodic_{false, false, false};
