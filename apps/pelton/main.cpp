@@ -189,8 +189,14 @@ int cmd_run(const std::string& scene_file, const std::vector<std::string>& sets,
   const bool from_summary = is_summary_file(scene_file);
   const Scene scene = from_summary ? load_recorded(scene_file, sets, reg) : Scene::load(scene_file, parse_overrides(sets), reg);
   if (explain) {
+    // Every rank builds its piece (the construction exchanges halo plans); rank 0 tells.
     const Simulation sim(scene, reg);
-    explain_run(scene, reg, sim, std::cout);
+    if (world_communicator()->rank() == 0) {
+      if (world_communicator()->size() > 1)
+        std::cout << fmt::format("distributed over {} ranks: the points and memory below are rank 0's piece\n",
+                                 world_communicator()->size());
+      explain_run(scene, reg, sim, std::cout);
+    }
     return kOk;
   }
   RunOptions opt;
@@ -513,6 +519,14 @@ int main(int argc, char** argv) {
   choose_wait_policy(argv);
   // MPI when an MPI launcher started this process (docs/adr/0012-distributed-runs.md).
   const pelton::mpi::Session mpi_session(argc, argv);
+  if (!pelton::mpi::available() && pelton::mpi::launched_ranks() > 1) {
+    // K copies of a serial run would write one output folder at once.
+    if (std::getenv("OMPI_COMM_WORLD_RANK") == nullptr || std::string(std::getenv("OMPI_COMM_WORLD_RANK")) == "0")
+      print_error(fmt::format("pelton: error: started on {} ranks, but this pelton was built without MPI "
+                              "(cmake -DPELTON_MPI=ON, with libopenmpi-dev installed); run it without mpirun",
+                              pelton::mpi::launched_ranks()));
+    return kBadInput;
+  }
   g_quiet_rank = world_communicator()->rank() > 0;
   const int code = run_main(argc, argv);
   if (g_ranks_coupled && world_communicator()->size() > 1) mpi_session.abort(code);  // one rank's error
@@ -587,6 +601,18 @@ int run_main(int argc, char** argv) {
   if (g_quiet_rank && (log_level == "info" || log_level == "debug" || log_level == "trace")) (void)set_log_level("warn");
   if (!thread_setup_warning().empty() && !g_quiet_rank) log().warn("{}", thread_setup_warning());
   follow_load();
+  // Under mpirun with several ranks only `run` is distributed (with --explain, every rank
+  // builds its piece and rank 0 reports rank 0's); the other commands are one process's
+  // work: rank 0 does it, the others leave at once. A study runs scenes one after the
+  // other and would need every rank for each: it is refused.
+  if (world_communicator()->size() > 1 && !*run) {
+    if (study_action) {
+      print_error("pelton: error: `pelton study` does not run under mpirun with several ranks; run it without mpirun "
+                  "(docs/adr/0012-distributed-runs.md)");
+      return kBadInput;
+    }
+    if (g_quiet_rank) return kOk;
+  }
   try {
     if (study_action) return study_action();
     if (*run) return cmd_run(scene_file, sets, output, !no_progress, restart, explain);

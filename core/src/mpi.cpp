@@ -29,6 +29,15 @@ bool launched() {
   return false;
 }
 
+int launched_ranks() {
+  for (const char* v : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE"})
+    if (const char* n = std::getenv(v)) {
+      const int k = std::atoi(n);
+      return k > 0 ? k : 1;
+    }
+  return 1;
+}
+
 #ifdef PELTON_WITH_MPI
 
 namespace {

@@ -62,3 +62,6 @@ pelton_mpi_test(vtk_output_is_refused_with_a_reason --scene ${scenes}/shock_tube
 # A one-rank checkpoint (the same layout) restarts on 3 ranks.
 pelton_mpi_test(checkpoint_on_1_rank_restarts_on_3_bit_for_bit --scene ${scenes}/shock_tube_2d_fv.toml
                 --checkpoint-every 4e-6 --ranks 1,3)
+# --explain builds every rank's piece (the construction is collective) and rank 0 reports.
+pelton_mpi_test(explain_reports_rank_0s_piece_without_leaving_a_rank_waiting --scene ${scenes}/shock_tube_2d_fv.toml
+                --run-arg=--explain --ranks 3 --expect-exit 0 --expect-text "the points and memory below are rank 0's piece")

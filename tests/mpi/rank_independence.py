@@ -7,7 +7,8 @@ conservation totals and error norms exactly; summary.json must say `ranks = K`.
 Exit 0 when every rank count matches, 1 with the first difference otherwise.
 
 Also:  --expect-exit N --expect-text TEXT  (a scene every rank count must refuse, or fail
-on, with exit code N and TEXT on stderr: the same for every K, and no rank left waiting).
+on, with exit code N and TEXT in its output: the same for every K, and no rank left waiting;
+--run-arg adds arguments to pelton run).
        --checkpoint-every T  (checkpoints written on the first rank count, each run then
 restarted from the first checkpoint on every rank count and on one rank: the final.csv of
 the uninterrupted serial run, bit for bit).
@@ -52,6 +53,7 @@ def main():
     ap.add_argument("--timeout", type=float, default=300)
     ap.add_argument("--expect-exit", type=int)
     ap.add_argument("--expect-text")
+    ap.add_argument("--run-arg", action="append", default=[], help="more arguments of pelton run (expect mode)")
     ap.add_argument("--checkpoint-every")
     ap.add_argument("--stop-after", type=float)
     a = ap.parse_args()
@@ -62,9 +64,10 @@ def main():
         if a.expect_exit is not None:
             for k in ranks:
                 out = os.path.join(tmp, f"np{k}")
-                p = run(mpi + ["-np", str(k), a.pelton, "run", a.scene, "-o", out, "--no-progress"] + sets, a.timeout)
-                if p.returncode != a.expect_exit or (a.expect_text and a.expect_text not in p.stderr):
-                    print(f"FAIL: {k} ranks: exit {p.returncode} (expected {a.expect_exit}); stderr:\n{p.stderr}")
+                p = run(mpi + ["-np", str(k), a.pelton, "run", a.scene, "-o", out, "--no-progress"] + a.run_arg + sets,
+                        a.timeout)
+                if p.returncode != a.expect_exit or (a.expect_text and a.expect_text not in p.stdout + p.stderr):
+                    print(f"FAIL: {k} ranks: exit {p.returncode} (expected {a.expect_exit}); output:\n{p.stdout}{p.stderr}")
                     return 1
                 print(f"{k} ranks: exit {p.returncode} as expected")
             return 0

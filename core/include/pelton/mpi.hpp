@@ -17,6 +17,9 @@ namespace pelton::mpi {
 /// pays for it.
 [[nodiscard]] bool launched();
 
+/// The rank count the launcher says it started (1 when none did).
+[[nodiscard]] int launched_ranks();
+
 /// MPI for the life of the process's main(): initialised (with threads funnelled through
 /// the thread that calls it) when launched() and available(), finalised by the destructor.
 /// Installs its communicator as the world communicator (set_world_communicator()).
