@@ -190,7 +190,9 @@ int cmd_run(const std::string& scene_file, const std::vector<std::string>& sets,
   const Scene scene = from_summary ? load_recorded(scene_file, sets, reg) : Scene::load(scene_file, parse_overrides(sets), reg);
   if (explain) {
     // Every rank builds its piece (the construction exchanges halo plans); rank 0 tells.
+    g_ranks_coupled = world_communicator()->size() > 1;
     const Simulation sim(scene, reg);
+    g_ranks_coupled = false;
     if (world_communicator()->rank() == 0) {
       if (world_communicator()->size() > 1)
         std::cout << fmt::format("distributed over {} ranks: the points and memory below are rank 0's piece\n",
@@ -219,10 +221,18 @@ int cmd_run(const std::string& scene_file, const std::vector<std::string>& sets,
   if (output.empty()) output = fs::path(from_summary ? scene.file() : scene_file).stem().string() + (from_summary ? "_rerun" : "");
   // Before anything is built or run: a folder that cannot take the results is refused.
   check_output_folder(output, "--output", run_output_names());
+  // From the construction on (its halo plans are collective) an error on one rank must end
+  // them all; input errors, which every rank finds alike, still return normally.
+  g_ranks_coupled = world_communicator()->size() > 1;
   Simulation sim(scene, reg);
   if (ctl.restart) {
     const auto problems = restart_mismatches(*ctl.restart, scene, reg.loaded_plugin_versions());
+    if (!problems.empty() && g_quiet_rank) {
+      g_ranks_coupled = false;  // every rank found them
+      return kBadInput;
+    }
     if (!problems.empty()) {
+      g_ranks_coupled = false;
       print_error(fmt::format("{}: error: cannot restart {} from this checkpoint:", ctl.restart_file.string(), scene_file));
       for (const auto& p : problems) print_error("  " + p);
       std::cerr << fmt::format("{} difference{} between the checkpoint and this run; nothing was run (only run.end_time, "
@@ -624,16 +634,20 @@ int run_main(int argc, char** argv) {
     if (*plugins) return cmd_plugins(plugin_name);
     if (*selftest) return cmd_selftest(only);
   } catch (const SceneError& e) {
+    g_ranks_coupled = false;  // input errors: every rank finds them alike, rank 0 reports
     print_diagnostics(e);
     return kBadInput;
   } catch (const PluginError& e) {
+    g_ranks_coupled = false;
     print_error(e.what());
     return kBadInput;
   } catch (const CheckpointError& e) {
+    g_ranks_coupled = false;
     print_error(e.what());
     return kBadInput;
   } catch (const PathError& e) {
-    std::cerr << e.what() << "\n";  // escaped where it was made
+    g_ranks_coupled = false;
+    if (!g_quiet_rank) std::cerr << e.what() << "\n";  // escaped where it was made
     return kBadInput;
   } catch (const OutputError& e) {
     print_error(fmt::format("pelton: error: {}; the files written before it are kept", e.what()));
