@@ -227,17 +227,14 @@ int cmd_run(const std::string& scene_file, const std::vector<std::string>& sets,
   Simulation sim(scene, reg);
   if (ctl.restart) {
     const auto problems = restart_mismatches(*ctl.restart, scene, reg.loaded_plugin_versions());
-    if (!problems.empty() && g_quiet_rank) {
-      g_ranks_coupled = false;  // every rank found them
-      return kBadInput;
-    }
     if (!problems.empty()) {
-      g_ranks_coupled = false;
+      g_ranks_coupled = false;  // every rank found them: rank 0 reports
       print_error(fmt::format("{}: error: cannot restart {} from this checkpoint:", ctl.restart_file.string(), scene_file));
       for (const auto& p : problems) print_error("  " + p);
-      std::cerr << fmt::format("{} difference{} between the checkpoint and this run; nothing was run (only run.end_time, "
-                               "run.max_steps, run.output_every and run.checkpoint_* may change at a restart)\n",
-                               problems.size(), problems.size() == 1 ? "" : "s");
+      if (!g_quiet_rank)
+        std::cerr << fmt::format("{} difference{} between the checkpoint and this run; nothing was run (only run.end_time, "
+                                 "run.max_steps, run.output_every and run.checkpoint_* may change at a restart)\n",
+                                 problems.size(), problems.size() == 1 ? "" : "s");
       return kBadInput;
     }
   }
@@ -245,7 +242,6 @@ int cmd_run(const std::string& scene_file, const std::vector<std::string>& sets,
   opt.progress = progress && world_communicator()->rank() == 0;
   ctl.interrupt = &g_signal;
   install_signal_handlers();
-  g_ranks_coupled = world_communicator()->size() > 1;
   const RunResult r = sim.run(opt, ctl);
   g_ranks_coupled = false;
   std::string summary = fmt::format("{} steps to t = {:.6g} s in {:.3f} s ({:.3g} point-steps/s)", r.steps,
@@ -531,7 +527,7 @@ int main(int argc, char** argv) {
   const pelton::mpi::Session mpi_session(argc, argv);
   if (!pelton::mpi::available() && pelton::mpi::launched_ranks() > 1) {
     // K copies of a serial run would write one output folder at once.
-    if (std::getenv("OMPI_COMM_WORLD_RANK") == nullptr || std::string(std::getenv("OMPI_COMM_WORLD_RANK")) == "0")
+    if (pelton::mpi::launched_rank() == 0)
       print_error(fmt::format("pelton: error: started on {} ranks, but this pelton was built without MPI "
                               "(cmake -DPELTON_MPI=ON, with libopenmpi-dev installed); run it without mpirun",
                               pelton::mpi::launched_ranks()));

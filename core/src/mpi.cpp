@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <initializer_list>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -29,14 +30,19 @@ bool launched() {
   return false;
 }
 
-int launched_ranks() {
-  for (const char* v : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE"})
+namespace {
+int launcher_number(std::initializer_list<const char*> names, int otherwise) {
+  for (const char* v : names)
     if (const char* n = std::getenv(v)) {
       const int k = std::atoi(n);
-      return k > 0 ? k : 1;
+      return k >= otherwise ? k : otherwise;
     }
-  return 1;
+  return otherwise;
 }
+}  // namespace
+
+int launched_ranks() { return launcher_number({"OMPI_COMM_WORLD_SIZE", "PMI_SIZE"}, 1); }
+int launched_rank() { return launcher_number({"OMPI_COMM_WORLD_RANK", "PMI_RANK"}, 0); }
 
 #ifdef PELTON_WITH_MPI
 

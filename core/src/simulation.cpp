@@ -334,74 +334,76 @@ Samples Simulation::sample_range(std::size_t k, std::size_t begin, std::size_t e
   return coupling_ ? coupling_->sample_range(n, begin, end) : d->sample_range(begin, end);
 }
 
+namespace {
+
+/// Rank 0's gathered values, `per` per point in rank order, put at their points' global
+/// ids (`ids`, gathered alike): the one-rank order. The ids of a domain are 0 .. N - 1.
+std::vector<Real> by_global_id(const std::vector<std::uint64_t>& ids, const std::vector<Real>& values, std::size_t per) {
+  if (values.empty()) return {};
+  if (values.size() != ids.size() * per) throw std::logic_error("by_global_id: values do not match the ids");
+  std::vector<Real> out(values.size());
+  for (std::size_t i = 0; i < ids.size(); ++i) {
+    if (ids[i] >= ids.size()) throw std::logic_error("by_global_id: a global id beyond the domain's points");
+    for (std::size_t c = 0; c < per; ++c) out[ids[i] * per + c] = values[i * per + c];
+  }
+  return out;
+}
+
+}  // namespace
+
+std::vector<std::uint64_t> Simulation::gathered_ids(std::size_t k) const {
+  const Communicator& comm = *ctx_.comm;
+  const Domain& d = *domains_[k].second;
+  std::vector<std::uint64_t> ids = d.point_global_ids();
+  if (ids.empty()) {  // a domain whose points are not renumbered: rank after rank
+    ids.resize(d.points());
+    const std::uint64_t first = comm.first_global_id(ids.size());
+    for (std::size_t i = 0; i < ids.size(); ++i) ids[i] = first + i;
+  }
+  std::vector<std::uint64_t> all;
+  std::vector<std::size_t> counts;
+  comm.gather(std::span<const std::uint64_t>(ids), all, counts);
+  return all;
+}
+
 Samples Simulation::gathered_samples(std::size_t k) const {
   const Communicator& comm = *ctx_.comm;
-  const std::size_t n = domains_[k].second->points();
-  const Samples mine = sample_range(k, 0, n);
+  const Samples mine = sample_range(k, 0, domains_[k].second->points());
   const auto D = static_cast<std::size_t>(ctx_.dim);
-  std::vector<std::size_t> counts;
-  std::vector<std::uint64_t> ids(mine.id);
-  if (ids.empty()) {  // a domain whose points are not renumbered: rank order
-    ids.resize(n);
-    const std::uint64_t first = comm.first_global_id(n);
-    for (std::size_t i = 0; i < n; ++i) ids[i] = first + i;
-  }
-  std::vector<std::uint64_t> all_ids;
-  comm.gather(std::span<const std::uint64_t>(ids), all_ids, counts);
+  const std::vector<std::uint64_t> ids = gathered_ids(k);
   Samples out;
   out.dim = ctx_.dim;
-  const auto field = [&](const std::vector<Real>& v, std::vector<Real>& into) { comm.gather(std::span<const Real>(v), into, counts); };
-  Samples raw;
-  field(mine.x, raw.x);
-  field(mine.weight, raw.weight);
-  field(mine.rho, raw.rho);
-  field(mine.p, raw.p);
-  field(mine.v, raw.v);
-  field(mine.volume, raw.volume);
-  if (comm.rank() != 0) return out;
-  // Global-id order: the order of the serial run's points.
-  std::vector<std::size_t> order(all_ids.size());
-  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
-  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return all_ids[a] < all_ids[b]; });
-  const auto take = [&](const std::vector<Real>& from, std::vector<Real>& to, std::size_t per) {
-    if (from.empty()) return;
-    to.resize(order.size() * per);
-    for (std::size_t i = 0; i < order.size(); ++i)
-      for (std::size_t c = 0; c < per; ++c) to[i * per + c] = from[order[i] * per + c];
+  std::vector<Real> all;
+  std::vector<std::size_t> counts;
+  const auto field = [&](const std::vector<Real>& v, std::vector<Real>& into, std::size_t per) {
+    comm.gather(std::span<const Real>(v), all, counts);
+    if (comm.rank() == 0) into = by_global_id(ids, all, per);
   };
-  take(raw.x, out.x, D);
-  take(raw.weight, out.weight, 1);
-  take(raw.rho, out.rho, 1);
-  take(raw.p, out.p, 1);
-  take(raw.v, out.v, D);
-  if (raw.volume.size() == order.size()) take(raw.volume, out.volume, 1);
+  field(mine.x, out.x, D);
+  field(mine.weight, out.weight, 1);
+  field(mine.rho, out.rho, 1);
+  field(mine.p, out.p, 1);
+  field(mine.v, out.v, D);
+  field(mine.volume, out.volume, 1);
   return out;
 }
 
 std::vector<Real> Simulation::gathered_state(std::size_t k) const {
   const Communicator& comm = *ctx_.comm;
-  const Domain& d = *domains_[k].second;
+  Domain& d = *domains_[k].second;
   const std::size_t blocks = d.state_blocks();
   if (blocks == 0 || !d.checkpoint_extra().empty())
     throw std::logic_error("a distributed checkpoint of a domain without a block layout of its state");
-  const auto ids = d.point_global_ids();
-  const auto u = const_cast<Domain&>(d).state();
+  const std::vector<std::uint64_t> ids = gathered_ids(k);
+  const auto u = d.state();
+  const std::size_t n = d.points();
+  std::vector<Real> out, all;
   std::vector<std::size_t> counts;
-  std::vector<std::uint64_t> all_ids;
-  comm.gather(std::span<const std::uint64_t>(ids), all_ids, counts);
-  std::vector<Real> all;
-  comm.gather(std::span<const Real>(u.data(), u.size()), all, counts);
-  if (comm.rank() != 0) return {};
-  // Rank r's state is blocks x its count, after the ranks before it.
-  const std::size_t total = all_ids.size();
-  std::vector<Real> out(blocks * total);
-  std::size_t id_at = 0, value_at = 0;
-  for (std::size_t r = 0; r < counts.size(); ++r) {
-    const std::size_t m = counts[r] / blocks;
-    for (std::size_t b = 0; b < blocks; ++b)
-      for (std::size_t i = 0; i < m; ++i) out[b * total + all_ids[id_at + i]] = all[value_at + b * m + i];
-    id_at += m;
-    value_at += counts[r];
+  for (std::size_t b = 0; b < blocks; ++b) {  // block b of every rank, in global-id order
+    comm.gather(std::span<const Real>(u.data() + b * n, n), all, counts);
+    if (comm.rank() != 0) continue;
+    const auto placed = by_global_id(ids, all, 1);
+    out.insert(out.end(), placed.begin(), placed.end());
   }
   return out;
 }
@@ -758,16 +760,18 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
     const auto file = opt.output_dir / checkpoint_file_name(r.steps);
     // A distributed run: every rank sends its state, rank 0 writes the one-rank layout.
     const Checkpoint ck = checkpoint(k);
+    if (root) {
+      try {
+        write_checkpoint(file, ck);
+      } catch (const WriteInterrupted&) {
+        throw;
+      } catch (const std::runtime_error& e) {
+        throw OutputError(fmt::format("{} (the checkpoint at t = {:.6g} s)", e.what(), t));  // disk full
+      }
+    }
     last_checkpoint_step = r.steps;
     r.checkpoints.push_back(file);
     if (!root) return;
-    try {
-      write_checkpoint(file, ck);
-    } catch (const WriteInterrupted&) {
-      throw;
-    } catch (const std::runtime_error& e) {
-      throw OutputError(fmt::format("{} (the checkpoint at t = {:.6g} s)", e.what(), t));  // disk full
-    }
     auto all = list_checkpoints(opt.output_dir);
     for (std::size_t i = 0; i + checkpoint_keep < all.size(); ++i) {
       std::error_code ec;
@@ -885,11 +889,9 @@ RunResult Simulation::run(const RunOptions& opt, const RunControl& ctl) {
       r.failure = run_failure(fmt::format("run.max_steps = {} reached before end_time", max_steps));
       break;
     }
-    if (distributed) {
-      // reduced above
-    } else if (coupling_) {
+    if (coupling_) {
       dt = coupling_->stable_dt(cfl);  // reduced over ranks there
-    } else {
+    } else if (!distributed) {  // a distributed run reduced it above, with the signal
       for (auto* d : ptrs) dt = std::min(dt, d->stable_dt(cfl));
       dt = ctx_.comm->min(dt);  // over ranks: exact, the same step for any rank count
     }

@@ -78,9 +78,6 @@ struct Samples {
   /// A Cartesian block: the cell faces along each axis (faces[d].size() = cells along d + 1),
   /// the points being its cells with x fastest. All empty for a point set (particles).
   std::array<std::vector<Real>, 3> faces;
-  /// Global ids of the points, where they are not their indices: a piece of a distributed
-  /// block (the output orders the gathered pieces by them). Empty: the index.
-  std::vector<std::uint64_t> id;
   [[nodiscard]] std::size_t size() const { return rho.size(); }
   [[nodiscard]] bool is_block() const { return !faces[0].empty(); }
 };
@@ -102,7 +99,6 @@ struct Samples {
   o.p = cut(s.p, begin, end);
   o.v = cut(s.v, begin * d, end * d);
   o.volume = cut(s.volume, begin, end);
-  if (!s.id.empty()) o.id.assign(s.id.begin() + static_cast<std::ptrdiff_t>(begin), s.id.begin() + static_cast<std::ptrdiff_t>(end));
   return o;
 }
 

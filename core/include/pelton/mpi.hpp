@@ -17,8 +17,10 @@ namespace pelton::mpi {
 /// pays for it.
 [[nodiscard]] bool launched();
 
-/// The rank count the launcher says it started (1 when none did).
+/// The rank count the launcher says it started (1 when none did), and this process's rank
+/// among them (0 when none did).
 [[nodiscard]] int launched_ranks();
+[[nodiscard]] int launched_rank();
 
 /// MPI for the life of the process's main(): initialised (with threads funnelled through
 /// the thread that calls it) when launched() and available(), finalised by the destructor.

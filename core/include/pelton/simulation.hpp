@@ -120,6 +120,8 @@ class Simulation {
   void restore(const Checkpoint& c);
 
  private:
+  /// Domain k's points' global ids from every rank, on rank 0 in rank order (collective).
+  [[nodiscard]] std::vector<std::uint64_t> gathered_ids(std::size_t k) const;
   /// Domain k's samples from every rank, on rank 0 in global-id order (collective).
   [[nodiscard]] Samples gathered_samples(std::size_t k) const;
   /// Domain k's state from every rank, on rank 0 in the one-rank layout (collective).

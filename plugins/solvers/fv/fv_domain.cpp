@@ -239,10 +239,8 @@ void FvDomain::build_halo(const Context& ctx, const std::vector<layer::BlockPiec
     gcells[static_cast<std::size_t>(d)] = block_.global_cells(d);
     first[static_cast<std::size_t>(d)] = block_.first(d);
   }
-  const auto local_index = [&](const layer::BlockPiece& p, const std::array<std::size_t, 3>& g) {
-    return static_cast<std::uint32_t>((g[0] - p.first[0]) + p.count[0] * ((g[1] - p.first[1]) + p.count[1] * (g[2] - p.first[2])));
-  };
   std::size_t slot = n_;
+  int owner = -1;  // neighbouring ghosts mostly share their owner: it is tried first
   halo_.links.clear();
   for (int f = 0; f < 2 * dim_; ++f) {
     Face& face = faces_[static_cast<std::size_t>(f)];
@@ -263,11 +261,14 @@ void FvDomain::build_halo(const Context& ctx, const std::vector<layer::BlockPiec
                                      : static_cast<std::ptrdiff_t>(first[a] + block_.cells(d) + k);
         c = ((c % n) + n) % n;
         g[a] = static_cast<std::size_t>(c);
-        int owner = -1;
-        for (std::size_t r = 0; r < pieces.size() && owner < 0; ++r)
-          if (pieces[r].contains(g)) owner = static_cast<int>(r);
-        if (owner < 0) throw std::logic_error("fv: a ghost cell that no rank holds");
-        halo_.links.push_back({static_cast<std::uint32_t>(slot), owner, local_index(pieces[static_cast<std::size_t>(owner)], g)});
+        if (owner < 0 || !pieces[static_cast<std::size_t>(owner)].contains(g)) {
+          owner = -1;
+          for (std::size_t r = 0; r < pieces.size() && owner < 0; ++r)
+            if (pieces[r].contains(g)) owner = static_cast<int>(r);
+          if (owner < 0) throw std::logic_error("fv: a ghost cell that no rank holds");
+        }
+        const auto source = pieces[static_cast<std::size_t>(owner)].local_index(g);
+        halo_.links.push_back({static_cast<std::uint32_t>(slot), owner, static_cast<std::uint32_t>(source)});
         ++slot;
       }
   }
@@ -1014,10 +1015,6 @@ Samples FvDomain::sample_range(std::size_t begin, std::size_t end) const {
   else s.v.assign(vint_.begin() + static_cast<std::ptrdiff_t>(begin * D), vint_.begin() + static_cast<std::ptrdiff_t>(end * D));
   s.p.resize(m);
   for (std::size_t k = 0; k < m; ++k) s.p[k] = eos_.pressure(s.rho[k]);
-  if (block_.is_piece()) {
-    s.id.resize(m);
-    for (std::size_t k = 0; k < m; ++k) s.id[k] = block_.global_id(begin + k);
-  }
   return s;
 }
 

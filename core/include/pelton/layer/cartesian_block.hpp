@@ -67,6 +67,10 @@ struct BlockPiece {
       if (i[d] < first[d] || i[d] >= first[d] + count[d]) return false;
     return true;
   }
+  /// The piece's own linear index (x fastest) of the block's cell i, which it contains.
+  [[nodiscard]] std::size_t local_index(const std::array<std::size_t, 3>& i) const {
+    return (i[0] - first[0]) + count[0] * ((i[1] - first[1]) + count[1] * (i[2] - first[2]));
+  }
 };
 
 /// The cells of a block (cells[d] along each axis d < dim) cut into `parts` boxes by
